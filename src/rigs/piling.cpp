@@ -20,13 +20,14 @@ RigParams piling_params(const std::string& variety, bool quick) {
   p.add({"particles", quick ? 260.0 : 4000.0, "1", "number of seeds created in the box", false});
   p.add({"box-length", quick ? 0.11 : 0.22, "m", "inner length of the box (paper: 220 mm)", false});
   p.add({"box-width", quick ? 0.02 : 0.048, "m", "inner width of the box (paper: 48 mm)", false});
-  p.add({"box-height", quick ? 0.12 : 0.2, "m", "height of the box walls", true});
+  p.add({"box-height", quick ? 0.12 : 0.2, "m",
+         "height of the box and of the front view (walls extended above it if the initial lattice needs it)", true});
   p.add({"slot-length", quick ? 0.022 : 0.04, "m", "length of the slot in the middle of the floor, full width", true});
   p.add({"plug-speed", quick ? 0.5 : 0.1, "m/s", "plugboard speed (pulled along +y)", true});
   p.add({"plug-travel", quick ? 0.025 : 0.06, "m", "plugboard travel (more than the box width)", true});
   p.add({"size-sd", 0.04, "1", "relative standard deviation of L, W, T (0: all seeds the mean size)", true});
   p.add({"rest-speed", 0.01, "m/s", "at rest when the mean kinetic energy is that of this speed", true});
-  p.add({"settle-time", quick ? 0.3 : 1.0, "s", "longest settling before the plugboard opens", true});
+  p.add({"settle-time", quick ? 0.3 : 1.5, "s", "longest settling before the plugboard opens", true});
   p.add({"run-time", quick ? 0.5 : 3.0, "s", "longest draining after the plugboard opens", true});
   p.add({"sink-depth", quick ? 0.01 : 0.02, "m", "seeds this far below the floor are removed", true});
   p.add({"pixels-per-mm", 4.0, "1", "scale of the rendered front view", true});
@@ -46,18 +47,23 @@ std::string piling_config(const RigCommon& c, const RigParams& p) {
   if (!(n >= 1)) throw Error("--particles: at least one seed");
   const double sd = p.get("size-sd");
   const double r = detail::max_bounding_radius(c, sd);
-  const Aabb region = detail::fill_region(L, W, H, 0.0, static_cast<std::size_t>(n), r, "piling box");
+  const detail::FillRegion fill = detail::fill_region(L, W, H, 0.0, static_cast<std::size_t>(n), r, "piling box");
+  const Aabb& region = fill.region;
   const double side = (L - s) / 2;
   std::string y = "# soydem piling-angle rig (docs/rig-piling.md); lengths in m.\n";
   y += fmt::format("# variety {}, model {}, box {} x {} x {} mm, slot {} mm\n", find_variety(c.variety).name,
                    model_label(canonical_model_name(c.model)), num(L * 1e3), num(W * 1e3), num(H * 1e3),
                    num(s * 1e3));
+  if (fill.wall_height > H)
+    y += fmt::format("# walls extended to {:.1f} mm to hold the initial lattice (box-height {} mm)\n",
+                     fill.wall_height * 1e3, num(H * 1e3));
   const double safety = p.get("time-step-safety");
   if (!(safety > 0 && safety <= 0.4)) throw Error("--time-step-safety: expected more than 0 and at most 0.4");
   y += detail::yaml_header(c, p.get("settle-time") + p.get("run-time"), safety);
   y += "walls:\n";
   y += "  - name: box\n    type: box\n    material: organic-glass\n";
-  y += fmt::format("    lo: {}\n    hi: {}\n    faces: [x-, x+, y-, y+]\n", vec(Vec3(0, -W / 2, 0)), vec(Vec3(L, W / 2, H)));
+  y += fmt::format("    lo: {}\n    hi: {}\n    faces: [x-, x+, y-, y+]\n", vec(Vec3(0, -W / 2, 0)),
+                   vec(Vec3(L, W / 2, fill.wall_height)));
   for (int k = 0; k < 2; ++k) {
     y += fmt::format("  - name: floor-{}\n    type: rectangle\n    material: organic-glass\n", k == 0 ? "left" : "right");
     y += fmt::format("    center: {}\n    u: [1, 0, 0]\n    v: [0, 1, 0]\n    half_u: {}\n    half_v: {}\n",

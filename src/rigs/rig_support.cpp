@@ -4,6 +4,7 @@
 
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <random>
@@ -51,8 +52,8 @@ double max_bounding_radius(const RigCommon& c, double size_sd) {
   return t.bounding_radius * (1 + 2.5 * size_sd) * 1.02;
 }
 
-Aabb fill_region(double length, double width, double height, double incline_deg, std::size_t count, double r,
-                 const std::string& what) {
+FillRegion fill_region(double length, double width, double height, double incline_deg, std::size_t count, double r,
+                       const std::string& what) {
   const double th = incline_deg * kPi / 180, cs = std::cos(th), sn = std::sin(th);
   const double m = 0.1 * r;  // clearance from the walls
   const double spacing = 2 * r * (1 + kFillGap);
@@ -60,7 +61,7 @@ Aabb fill_region(double length, double width, double height, double incline_deg,
   const long ny = sites(width - 2 * m);
   if (ny < 1) throw Error(fmt::format("{}: the box is narrower than one seed", what));
   double h = 2 * r + 1e-9;
-  for (int iter = 0; iter < 200; ++iter) {
+  for (int iter = 0; iter < 100000; ++iter) {
     // World box [xa, xb] x [za, za + h] whose corners stay inside the tilted box.
     const double w = (length - 2 * m - h * sn) / cs;
     const long nx = sites(w);
@@ -73,18 +74,19 @@ Aabb fill_region(double length, double width, double height, double incline_deg,
       const double xa = (m + (za + h) * sn) / cs;
       const double xb = xa + w;
       const double top = xb * sn + (za + h) * cs;  // local height of the highest corner
-      if (top > height - m)
-        throw Error(fmt::format("{}: {} seeds need a fill region {:.0f} mm high, more than the box holds "
-                                "(raise the box height or place fewer seeds)",
-                                what, count, 1e3 * h));
-      Aabb box;
-      box.lo = Vec3(xa, -width / 2 + m, za);
-      box.hi = Vec3(xb, width / 2 - m, za + h);
-      return box;
+      FillRegion f;
+      f.region.lo = Vec3(xa, -width / 2 + m, za);
+      f.region.hi = Vec3(xb, width / 2 - m, za + h);
+      // Like a virtual insertion box on top of the real one (EDEM, LIGGGHTS): the real
+      // height stays the user's, the walls only go up as far as the lattice needs.
+      f.wall_height = std::max(height, top + m);
+      return f;
     }
     h = h_needed;
   }
-  throw Error(fmt::format("{}: the box cannot hold {} seeds (raise the box height or place fewer seeds)", what, count));
+  throw Error(fmt::format("{}: the box is too short along the incline to hold a lattice of {} seeds "
+                          "(lengthen the box, lower the incline or place fewer seeds)",
+                          what, count));
 }
 
 bool at_rest(const Simulation& sim, double v_rest) {

@@ -22,11 +22,19 @@ double max_bounding_radius(const RigCommon& c, double size_sd);
 // Spacing of the factory lattice for that radius (the factory uses gap 0.05).
 constexpr double kFillGap = 0.05;
 
-// An axis-aligned world box inside the box [0, length] x [-width/2, width/2] x [0, height]
-// of a frame rotated by `incline_deg` about +y, tall enough to hold `count` lattice sites
-// of bounding radius `r`. Throws Error naming `what` when the box cannot hold them.
-Aabb fill_region(double length, double width, double height, double incline_deg, std::size_t count, double r,
-                 const std::string& what);
+// The initial lattice of a rig: an axis-aligned world box inside the box
+// [0, length] x [-width/2, width/2] x [0, wall_height] of a frame rotated by `incline_deg`
+// about +y, tall enough to hold `count` lattice sites of bounding radius `r`.
+// wall_height is the rig's `box-height`, or more when the lattice needs it: the walls are
+// then extended upward just enough to hold it (a loose lattice at bounding-sphere spacing
+// fills about a fifth of its volume, the settled bed about three fifths).
+// Throws Error naming `what` when the footprint cannot hold one seed.
+struct FillRegion {
+  Aabb region;
+  double wall_height = 0;  // local height of the walls, >= the requested height
+};
+FillRegion fill_region(double length, double width, double height, double incline_deg, std::size_t count, double r,
+                       const std::string& what);
 
 // Mean kinetic energy per body below that of the mean body moving at v_rest.
 bool at_rest(const Simulation& sim, double v_rest);

@@ -42,7 +42,8 @@ RigParams screening_params(const std::string& variety, bool quick) {
          true});
   p.add({"box-length", quick ? 0.05 : 0.1, "m", "charging box length along the deck (its unperforated section)",
          true});
-  p.add({"box-height", quick ? 0.1 : 0.15, "m", "height of the charging box, side walls and plugboard", true});
+  p.add({"box-height", quick ? 0.1 : 0.15, "m",
+         "height of the charging box, side walls and plugboard (extended if the initial lattice needs it)", true});
   p.add({"perforated-length", quick ? 0.2 : 0.4, "m", "length of the perforated section (4 equal zones below)",
          true});
   p.add({"deck-thickness", 1e-3, "m", "sheet thickness of the deck", true});
@@ -74,7 +75,10 @@ std::string screening_config(const RigCommon& c, const RigParams& p) {
   const double r = detail::max_bounding_radius(c, sd);
   // fill_region works in a frame rotated like the deck and returns world coordinates of the
   // box placed with its lower corner at the deck origin: exactly the deck pose.
-  const Aabb region = detail::fill_region(Lb, W, Hb, theta, static_cast<std::size_t>(n), r, "screening charging box");
+  const detail::FillRegion fill =
+      detail::fill_region(Lb, W, Hb, theta, static_cast<std::size_t>(n), r, "screening charging box");
+  const Aabb& region = fill.region;
+  const double Hw = fill.wall_height;
   const Quat q = deck_rotation(theta);
   const double total = p.get("settle-time") + p.get("run-time");
   const Vec3 plug_v = q * Vec3(0, 0, p.get("plug-speed"));
@@ -83,10 +87,13 @@ std::string screening_config(const RigCommon& c, const RigParams& p) {
                    model_label(canonical_model_name(c.model)), num(theta), num(D * 1e3));
   s += detail::yaml_header(c, total);
   s += "walls:\n";
-  s += detail::deck_walls_yaml(p, Hb);
+  if (Hw > Hb)
+    s += fmt::format("# walls extended to {:.1f} mm to hold the initial lattice (box-height {} mm)\n", Hw * 1e3,
+                     num(Hb * 1e3));
+  s += detail::deck_walls_yaml(p, Hw);
   s += "  - name: plugboard\n    type: rectangle\n    material: organic-glass\n";
   s += fmt::format("    center: {}\n    u: [0, 1, 0]\n    v: [0, 0, 1]\n    half_u: {}\n    half_v: {}\n",
-                   vec(Vec3(Lb, 0, Hb / 2)), num(W / 2), num(Hb / 2));
+                   vec(Vec3(Lb, 0, Hw / 2)), num(W / 2), num(Hw / 2));
   s += "    " + detail::deck_pose_yaml(theta) + "\n";
   s += fmt::format("    motion: {{start: {}, velocity: {}, distance: {}}}\n", num(p.get("settle-time")), vec(plug_v),
                    num(p.get("plug-lift")));
