@@ -11,6 +11,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace soydem {
@@ -105,8 +106,8 @@ class Runner {
   std::string find_blowup(bool check_overlaps) const;  // empty when the state is sane
   [[noreturn]] void stop_on_blowup(const std::string& message);
   void check_initial_overlaps() const;
-  std::string checkpoint_bytes() const;
-  std::string runner_state() const;
+  std::string checkpoint_bytes(std::string_view sim_state, std::string_view runner) const;
+  void runner_state(std::string& out) const;  // into `out`, its capacity reused
   Scenario& sc_;
   RunOptions opt_;
   std::string out_dir_;

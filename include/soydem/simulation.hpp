@@ -148,6 +148,7 @@ class Simulation {
   // reference positions, counters, time step), so a Simulation built from the same config
   // and restored continues bit for bit as the original would have.
   std::string save_state() const;
+  void save_state(std::string& bytes) const;  // the same bytes into `bytes` (its capacity reused)
   // Throws Error when the bytes are malformed or do not fit this set-up (templates, walls,
   // materials, time step).
   void restore_state(std::string_view bytes);

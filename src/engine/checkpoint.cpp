@@ -17,8 +17,10 @@ namespace {
 constexpr char kStateMagic[8] = {'S', 'D', 'M', 'S', 'T', 'A', 'T', 'E'};
 constexpr std::uint32_t kStateVersion = 2;
 
+// Appends to a caller's buffer, so that a buffer kept between calls keeps its capacity.
 class Out {
  public:
+  explicit Out(std::string& buf) : buf_(buf) { buf_.clear(); }
   template <class T>
     requires std::is_arithmetic_v<T>
   void put(T v) {
@@ -53,12 +55,17 @@ class Out {
   template <class T>
   void put(const std::vector<T>& v) {
     put(static_cast<std::uint64_t>(v.size()));
-    for (const T& x : v) put(x);
+    if constexpr (std::is_arithmetic_v<T> || std::is_same_v<T, Vec3>) {
+      // Same bytes as element by element (a Vec3 is x, y, z without padding), in one append.
+      static_assert(sizeof(Vec3) == 3 * sizeof(double));
+      buf_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+    } else {
+      for (const T& x : v) put(x);
+    }
   }
-  std::string take() { return std::move(buf_); }
 
  private:
-  std::string buf_;
+  std::string& buf_;
 };
 
 class In {
@@ -130,7 +137,13 @@ class In {
 }  // namespace
 
 std::string Simulation::save_state() const {
-  Out o;
+  std::string bytes;
+  save_state(bytes);
+  return bytes;
+}
+
+void Simulation::save_state(std::string& bytes) const {
+  Out o(bytes);
   for (char c : kStateMagic) o.put(c);
   o.put(kStateVersion);
   // Set-up fingerprint, checked on restore.
@@ -214,7 +227,6 @@ std::string Simulation::save_state() const {
     o.put(w.force);
     o.put(w.torque);
   }
-  return o.take();
 }
 
 void Simulation::restore_state(std::string_view bytes) {

@@ -80,7 +80,7 @@ struct Bytes {
     static_assert(std::is_arithmetic_v<T>);
     buf.append(reinterpret_cast<const char*>(&v), sizeof v);
   }
-  void put_str(const std::string& s) {
+  void put_str(std::string_view s) {
     put(static_cast<std::uint64_t>(s.size()));
     buf += s;
   }
@@ -363,10 +363,14 @@ struct Runner::Impl {
   bool resumed = false;
   std::optional<std::uint64_t> traj_bytes, contact_bytes, region_bytes, sink_bytes;
   std::uint64_t traj_rows = 0, contact_rows = 0, region_rows = 0, sink_rows = 0;
-  // The serialized checkpoint of the last state that passed the blow-up check.
-  std::string last_good;
-  std::int64_t last_good_step = -1;
+  // The state at the last passed blow-up check; last_good_state.ckpt is assembled from it
+  // (config, checksum) only on a blow-up. The buffers are reused from check to check: a
+  // fresh copy every 100 steps cost about a quarter of a dense run (allocation, page
+  // faults, the checksum).
+  std::string last_good_sim, last_good_runner;
+  std::int64_t last_good_step = -1;  // -1: nothing kept
   double last_good_time = 0;
+  std::ostringstream rng_text;  // reused by runner_state()
 };
 
 Runner::Runner(Scenario& scenario, RunOptions options)
@@ -539,10 +543,10 @@ void Runner::stop_on_blowup(const std::string& message) {
   if (impl_->contacts) impl_->contacts->finish();
   if (impl_->regions) impl_->regions->finish();
   if (impl_->sinks) impl_->sinks->finish();
-  if (!impl_->last_good.empty()) {
+  if (impl_->last_good_step >= 0) {
     const fs::path ck = dir / "last_good_state.ckpt";
     const fs::path vtu = dir / "last_good_state.vtu";
-    io::write_file_atomically(ck, impl_->last_good);
+    io::write_file_atomically(ck, checkpoint_bytes(impl_->last_good_sim, impl_->last_good_runner));
     const CheckpointFile f = read_checkpoint(ck.string());
     sim.restore_state(f.sim_state);
     write_particles_vtu(sim, vtu.string());
@@ -673,8 +677,9 @@ void Runner::write_snapshot(const std::string& png_path) const {
 // ---------------------------------------------------------------------------------------
 // Checkpoints.
 
-std::string Runner::runner_state() const {
-  Bytes o;
+void Runner::runner_state(std::string& out) const {
+  Bytes o{std::move(out)};  // its capacity is kept
+  o.buf.clear();
   o.put(kRunnerStateVersion);
   o.put(impl_->next_traj);
   o.put(impl_->next_contact);
@@ -696,9 +701,10 @@ std::string Runner::runner_state() const {
   o.put(static_cast<std::uint64_t>(impl_->factory_inserted.size()));
   for (std::size_t k = 0; k < impl_->factory_inserted.size(); ++k) {
     o.put(impl_->factory_inserted[k]);
-    std::ostringstream rng;
+    std::ostringstream& rng = impl_->rng_text;
+    rng.str(std::string());
     rng << impl_->factory_rng[k];
-    o.put_str(rng.str());
+    o.put_str(rng.view());
   }
   const auto* entries = impl_->pvd ? &impl_->pvd->entries() : nullptr;
   o.put(static_cast<std::uint64_t>(entries ? entries->size() : 0));
@@ -711,24 +717,25 @@ std::string Runner::runner_state() const {
       o.put_str(e.name);
     }
   o.put(sc_.seed);
-  return o.buf;
+  out = std::move(o.buf);
 }
 
-std::string Runner::checkpoint_bytes() const {
-  Bytes payload;
+std::string Runner::checkpoint_bytes(std::string_view sim_state, std::string_view runner) const {
   std::error_code ec;
   const fs::path src(sc_.source);
-  payload.put_str(fs::is_regular_file(src, ec) ? fs::absolute(src).lexically_normal().string() : sc_.source);
+  const std::string source =
+      fs::is_regular_file(src, ec) ? fs::absolute(src).lexically_normal().string() : sc_.source;
   const std::string& config = impl_->config_text;
-  payload.put_str(config);
-  payload.put_str(sc_.sim->save_state());
-  payload.put_str(runner_state());
+  const std::string_view parts[] = {source, config, sim_state, runner};
+  std::uint64_t payload = 0;
+  for (std::string_view p : parts) payload += 8 + p.size();
   Bytes out;
+  out.buf.reserve(8 + 4 + 8 + 8 + payload + 8);
   out.buf.append(kCheckpointMagic, 8);
   out.put(kCheckpointVersion);
   out.put(config_hash(config));
-  out.put(static_cast<std::uint64_t>(payload.buf.size()));
-  out.buf += payload.buf;
+  out.put(payload);
+  for (std::string_view p : parts) out.put_str(p);
   out.put(fnv1a(out.buf));
   return out.buf;
 }
@@ -738,7 +745,9 @@ std::string Runner::write_checkpoint(const std::string& path_in) const {
   // The CSV files must hold every row the checkpoint counts.
   if (impl_->trajectories) impl_->trajectories->flush();
   if (impl_->contacts) impl_->contacts->flush();
-  io::write_file_atomically(path, checkpoint_bytes());
+  std::string runner;
+  runner_state(runner);
+  io::write_file_atomically(path, checkpoint_bytes(sc_.sim->save_state(), runner));
   return path;
 }
 
@@ -842,7 +851,8 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
 
   auto remember_good = [&]() {
     if (!opt_.keep_last_good_state) return;
-    impl_->last_good = checkpoint_bytes();
+    sim.save_state(impl_->last_good_sim);
+    runner_state(impl_->last_good_runner);
     impl_->last_good_step = sim.step_count();
     impl_->last_good_time = sim.time();
   };

@@ -154,6 +154,29 @@ TEST(RunCheckpoint, InProcessSaveRestoreContinuesIdentically) {
   EXPECT_EQ(a.sim->particle_contacts().size(), b.sim->particle_contacts().size());
 }
 
+TEST(RunCheckpoint, SaveStateIntoAReusedBufferGivesTheSameBytesInPlace) {
+  // What the runner does at every passed blow-up check: the buffer of the last good state is
+  // overwritten, not reallocated, and holds exactly what save_state() returns.
+  Scenario a = load_scenario_text(runtest::pile_scenario(kDuration), "pile.yaml");
+  a.sim->run_until(0.021);
+  const std::string bytes = a.sim->save_state();
+  std::string buf(2 * bytes.size(), 'x');
+  const char* storage = buf.data();
+  a.sim->save_state(buf);
+  EXPECT_EQ(buf, bytes);
+  EXPECT_EQ(buf.data(), storage);
+  // Arrays written in one piece keep the field-by-field layout: a body's x, y, z in a row.
+  const Vec3& x = a.sim->bodies().position[3];
+  const double xyz[3] = {x.x(), x.y(), x.z()};
+  EXPECT_NE(bytes.find(std::string_view(reinterpret_cast<const char*>(xyz), sizeof xyz)), std::string::npos);
+  // A smaller state into the same buffer: no stale bytes at the end.
+  Scenario small = load_scenario_text(runtest::pile_scenario(kDuration, "", 2), "pile.yaml");
+  small.sim->prepare();
+  small.sim->save_state(buf);
+  EXPECT_EQ(buf, small.sim->save_state());
+  EXPECT_LT(buf.size(), bytes.size());
+}
+
 class CheckpointDamage : public ::testing::Test {
  protected:
   void SetUp() override {
