@@ -11,6 +11,7 @@
 #include "engine/rigid_body.hpp"
 #include "soydem/ellipsoid.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <fmt/core.h>
 #include <omp.h>
 
@@ -22,6 +23,39 @@
 namespace soydem {
 
 namespace {
+
+// The smallest effective mass a normal contact on the body can see: along the normal n at the
+// contact point r (from the centre of mass), 1/m_eff = 1/m + (r x n)^T I^-1 (r x n). On a
+// sub-sphere of centre c, r x n = c x n, so the worst normal gives the largest eigenvalue of
+// [c]x^T I^-1 [c]x. On an ellipsoid r x n is sampled over the surface. A single sphere gives m.
+double min_contact_mass(const BodyTemplate& t) {
+  const Vec3 inv_i = t.principal_inertia.cwiseInverse();
+  double worst = 0;  // max of (r x n)^T I^-1 (r x n)
+  if (t.kind == ShapeKind::Ellipsoid) {
+    const Vec3& ax = t.semi_axes;
+    const int n_theta = 64, n_phi = 128;
+    for (int i = 0; i <= n_theta; ++i) {
+      const double th = kPi * i / n_theta;
+      for (int j = 0; j < n_phi; ++j) {
+        const double ph = 2 * kPi * j / n_phi;
+        const Vec3 u(std::sin(th) * std::cos(ph), std::sin(th) * std::sin(ph), std::cos(th));
+        const Vec3 r = ax.cwiseProduct(u);
+        const Vec3 n = u.cwiseQuotient(ax).normalized();
+        const Vec3 rn = r.cross(n);
+        worst = std::max(worst, rn.dot(inv_i.cwiseProduct(rn)));
+      }
+    }
+    worst *= 1.05;  // margin for the sampling
+  } else {
+    for (const SubSphere& s : t.spheres) {
+      Mat3 cx;
+      cx << 0, -s.center.z(), s.center.y(), s.center.z(), 0, -s.center.x(), -s.center.y(), s.center.x(), 0;
+      const Mat3 m = cx.transpose() * inv_i.asDiagonal() * cx;
+      worst = std::max(worst, Eigen::SelfAdjointEigenSolver<Mat3>(m, Eigen::EigenvaluesOnly).eigenvalues().maxCoeff());
+    }
+  }
+  return 1.0 / (1.0 / t.mass + worst);
+}
 
 // Below this many items a loop runs serially: an OpenMP region costs microseconds, more than
 // a small loop (and far more when the cores are shared).
@@ -215,23 +249,23 @@ void Simulation::choose_time_step() {
       }
     }
   } else {
-    // Undamped half-period of the stiffest pair, with the mass of the smallest sub-sphere
-    // (m* = m/2 between two particles, m* = m against a wall).
+    // Undamped half-period of the stiffest pair, t_c = pi sqrt(m*/k_n), with m* the smallest
+    // effective mass a contact on the particle can see (rotation included, see
+    // min_contact_mass); m* is halved between two particles of the template.
     for (const auto& t : templates_) {
       const Material& m = materials_[t.material];
-      const double r = t.min_radius();
-      const double m_sub = m.density * 4.0 / 3.0 * kPi * r * r * r;
+      const double m_contact = min_contact_mass(t);
       for (int other = 0; other < nm; ++other) {
         if (!particle_mat[other] && !wall_mat[other]) continue;
         if (!materials_.has_pair(t.material, other)) continue;
         const PairCoefficients& c = materials_.pair(t.material, other);
         if (!(c.normal_stiffness > 0)) continue;
-        const double m_eff = wall_mat[other] && !particle_mat[other] ? m_sub : 0.5 * m_sub;
+        const double m_eff = wall_mat[other] && !particle_mat[other] ? m_contact : 0.5 * m_contact;
         const double tc = kPi * std::sqrt(m_eff / c.normal_stiffness);
         if (tc < limit) {
           limit = tc;
-          what = fmt::format("linear contact duration of {}-{} with a sub-sphere of r = {:.4g} m",
-                             m.name, materials_[other].name, r);
+          what = fmt::format("linear contact duration of {}-{} (template '{}', contact mass {:.4g} kg)",
+                             m.name, materials_[other].name, t.name, m_contact);
         }
       }
     }
