@@ -406,6 +406,22 @@ const std::vector<std::uint64_t>& Runner::sink_counts() const { return impl_->si
 // ---------------------------------------------------------------------------------------
 // Blow-up checks.
 
+namespace {
+
+// What an overlap is measured against: a sphere's radius, or an ellipsoid's smallest
+// semi-axis (its entry in the sphere arrays is the bounding sphere, radius the largest one,
+// which would let a seed sink about 1.4 times deeper before the check saw it).
+double overlap_scale(const Simulation& sim, int sphere) {
+  const BodyTemplate& t = sim.templates()[sim.bodies().template_index[sim.spheres().body[sphere]]];
+  return t.kind == ShapeKind::Ellipsoid ? t.semi_axes.minCoeff() : sim.spheres().radius[sphere];
+}
+
+double overlap_scale(const Simulation& sim, const ParticleContact& c) {
+  return std::min(overlap_scale(sim, c.sphere_a), overlap_scale(sim, c.sphere_b));
+}
+
+}  // namespace
+
 std::string Runner::find_blowup(bool check_overlaps) const {
   const Simulation& sim = *sc_.sim;
   const BodyArrays& b = sim.bodies();
@@ -429,25 +445,26 @@ std::string Runner::find_blowup(bool check_overlaps) const {
                        cause(""));
   }
   if (!check_overlaps) return {};
-  const SphereArrays& s = sim.spheres();
   for (const auto& c : sim.particle_contacts()) {
     if (!c.touching) continue;
-    const double r = std::min(s.radius[c.sphere_a], s.radius[c.sphere_b]);
+    const double r = overlap_scale(sim, c);
     if (c.overlap <= opt_.max_overlap_fraction * r) continue;
     const Vec3& x = b.position[c.body_a];
     return fmt::format(
         "the simulation blew up at step {} (t = {:.6g} s): bodies {} at ({:.4g}, {:.4g}, {:.4g}) m and {} overlap by "
-        "{:.3g} mm, {:.0f} % of the smaller sphere radius (limit {:.0f} %), far beyond the contact law's range. {}",
+        "{:.3g} mm, {:.0f} % of the smaller radius (sphere radius, or an ellipsoid's smallest semi-axis; limit "
+        "{:.0f} %), far beyond the contact law's range. {}",
         sim.step_count(), sim.time(), b.id[c.body_a], x.x(), x.y(), x.z(), b.id[c.body_b], 1e3 * c.overlap,
         100 * c.overlap / r, 100 * opt_.max_overlap_fraction, cause(""));
   }
   for (const auto& c : sim.wall_contacts()) {
-    const double r = s.radius[c.sphere];
+    const double r = overlap_scale(sim, c.sphere);
     if (c.overlap <= opt_.max_overlap_fraction * r) continue;
     const Vec3& x = b.position[c.body];
     return fmt::format(
         "the simulation blew up at step {} (t = {:.6g} s): body {} at ({:.4g}, {:.4g}, {:.4g}) m overlaps wall group "
-        "'{}' by {:.3g} mm, {:.0f} % of its sphere radius (limit {:.0f} %), far beyond the contact law's range. {}",
+        "'{}' by {:.3g} mm, {:.0f} % of its radius (sphere radius, or an ellipsoid's smallest semi-axis; limit "
+        "{:.0f} %), far beyond the contact law's range. {}",
         sim.step_count(), sim.time(), b.id[c.body], x.x(), x.y(), x.z(), sim.wall_groups()[c.group].name,
         1e3 * c.overlap, 100 * c.overlap / r, 100 * opt_.max_overlap_fraction,
         cause(" (a wall moving too fast, or too soft a contact)"));
@@ -565,13 +582,12 @@ void Runner::stop_on_blowup(const std::string& message) {
 void Runner::check_initial_overlaps() const {
   const Simulation& sim = *sc_.sim;
   const BodyArrays& b = sim.bodies();
-  const SphereArrays& s = sim.spheres();
   std::size_t count = 0;
   double worst = 0;
   const ParticleContact* worst_c = nullptr;
   for (const auto& c : sim.particle_contacts()) {
     if (!c.touching) continue;
-    const double f = c.overlap / std::min(s.radius[c.sphere_a], s.radius[c.sphere_b]);
+    const double f = c.overlap / overlap_scale(sim, c);
     if (f <= opt_.max_initial_overlap) continue;
     ++count;
     if (f > worst) {
@@ -583,7 +599,8 @@ void Runner::check_initial_overlaps() const {
   const Vec3& xa = b.position[worst_c->body_a];
   const Vec3& xb = b.position[worst_c->body_b];
   const std::string what = fmt::format(
-      "{}: {} pair(s) of particles overlap at the start by more than {:.0f} % of the smaller sphere radius; the worst: "
+      "{}: {} pair(s) of particles overlap at the start by more than {:.0f} % of the smaller radius (sphere "
+      "radius, or an ellipsoid's smallest semi-axis); the worst: "
       "bodies {} at ({:.4g}, {:.4g}, {:.4g}) m and {} at ({:.4g}, {:.4g}, {:.4g}) m overlap by {:.0f} %. They would "
       "fly apart (the run would blow up)",
       sc_.source, count, 100 * opt_.max_initial_overlap, b.id[worst_c->body_a], xa.x(), xa.y(), xa.z(),

@@ -142,6 +142,74 @@ TEST(RunBlowUp, AllowedOverlapWithHugeStiffnessBlowsUpAndNamesTheCause) {
   EXPECT_EQ(csv.find("inf"), std::string::npos);
 }
 
+// Two seed-sized ellipsoids (semi-axes 4, 3.4, 2.8 mm), one above the other with their short
+// c axes on the line of centres, overlapping by `overlap` (the penetration depth 2c - d of
+// this aligned pair); a soft contact and a small time step keep them overlapping for a while.
+std::string two_eggs(double overlap, const std::string& extra_simulation = "") {
+  return fmt::format(R"(simulation:
+  duration: 0.0002
+  time_step: 1.0e-6
+  gravity: [0, 0, 0]{}
+materials:
+  soft: {{density: 1200, youngs_modulus: 1.0e5, poisson_ratio: 0.3}}
+interactions:
+  - {{materials: [soft, soft], restitution: 0.9, friction: 0.3}}
+templates:
+  egg: {{model: ellipsoid, size: {{L: 8 mm, W: 6.8 mm, T: 5.6 mm}}, material: soft}}
+particles:
+  - {{template: egg, position: [0, 0, 0]}}
+  - {{template: egg, position: [0, 0, {}]}}
+)",
+                     extra_simulation, 2 * 0.0028 - overlap);
+}
+
+TEST(RunBlowUp, EllipsoidOverlapIsMeasuredAgainstTheSmallestSemiAxis) {
+  // 1.7 mm: 61 % of the 2.8 mm semi-axis (caught), 43 % of the 4 mm bounding radius (which
+  // the check used to measure against, and would have let pass).
+  const fs::path dir = runtest::temp_dir("blowup_eggs");
+  Scenario sc = load_scenario_text(two_eggs(0.0017), "eggs.yaml");
+  RunOptions o;
+  o.out_dir = dir.string();
+  o.quiet = true;
+  o.allow_initial_overlap = true;
+  o.blowup_check_every = 1;
+  Runner r(sc, o);
+  std::string m;
+  try {
+    r.run();
+    ADD_FAILURE() << "no blow-up";
+  } catch (const BlowUpError& e) {
+    m = e.what();
+  }
+  EXPECT_NE(m.find("bodies 0 at"), std::string::npos) << m;
+  EXPECT_NE(m.find("overlap by 1.7 mm, 61 % of the smaller radius"), std::string::npos) << m;
+  EXPECT_NE(m.find("smallest semi-axis; limit 50 %"), std::string::npos) << m;
+}
+
+TEST(RunBlowUp, EllipsoidOverlapBelowHalfTheSmallestSemiAxisRuns) {
+  // 1.2 mm = 43 % of the smallest semi-axis: no blow-up. The start check measures against
+  // the same semi-axis (1.2 / 2.8 = 43 %, not 1.2 / 4 = 30 %).
+  const fs::path dir = runtest::temp_dir("blowup_eggs_ok");
+  Scenario sc = load_scenario_text(two_eggs(0.0012, "\n  allow_initial_overlap: true"), "eggs.yaml");
+  RunOptions o;
+  o.out_dir = dir.string();
+  o.quiet = true;
+  o.blowup_check_every = 1;
+  Runner r(sc, o);
+  EXPECT_NO_THROW(r.run());
+  EXPECT_GT(sc.sim->step_count(), 1);
+
+  Scenario refused = load_scenario_text(two_eggs(0.0012), "eggs.yaml");
+  Runner r2(refused, RunOptions{dir.string(), true});
+  try {
+    r2.run();
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("overlap by 43 %"), std::string::npos) << msg;
+  }
+}
+
 TEST(RunBlowUp, RunawayOverlapIsCaught) {
   // A deep overlap with a soft contact: the spheres stay interpenetrated beyond half a
   // radius, which no contact law is meant for.
