@@ -2,11 +2,13 @@
 // the next step reads is stored as it is, in its current order (contacts, neighbour lists,
 // reference positions, counters), rather than rebuilt: rebuilding would reorder sums or
 // shift the next neighbour rebuild / spatial sort, and the run would no longer be bit-exact.
-// Fields are written one by one (no struct padding), little-endian as on the machine.
+// Fields are written one by one (no struct padding), little-endian as on the machine; an
+// array of numbers or Vec3 in one piece, which gives the same bytes.
 #include "soydem/simulation.hpp"
 
 #include <fmt/core.h>
 
+#include <concepts>
 #include <cstring>
 #include <type_traits>
 
@@ -17,47 +19,63 @@ namespace {
 constexpr char kStateMagic[8] = {'S', 'D', 'M', 'S', 'T', 'A', 'T', 'E'};
 constexpr std::uint32_t kStateVersion = 2;
 
+// The fields of each record in file order. One list serves writing (Out, const records) and
+// reading (In), so the two directions cannot drift apart.
+template <class T, class R>
+concept RecordOf = std::same_as<std::remove_const_t<T>, R>;
+
+void fields(auto& ar, RecordOf<Vec3> auto& v) { ar(v.x(), v.y(), v.z()); }
+void fields(auto& ar, RecordOf<Quat> auto& q) { ar(q.w(), q.x(), q.y(), q.z()); }
+void fields(auto& ar, RecordOf<Pose> auto& p) { ar(p.rotation, p.translation); }
+void fields(auto& ar, RecordOf<std::array<int, 3>> auto& a) { ar(a[0], a[1], a[2]); }
+void fields(auto& ar, RecordOf<ContactHistory> auto& h) { ar(h.tangential, h.rolling); }
+void fields(auto& ar, RecordOf<TimeStepInfo> auto& t) { ar(t.dt, t.limit, t.fraction, t.method); }
+void fields(auto& ar, RecordOf<BodyArrays> auto& b) {
+  ar(b.id, b.template_index, b.position, b.velocity, b.orientation, b.angular_momentum_body, b.force, b.torque,
+     b.mass, b.inv_inertia, b.first_sphere);
+}
+void fields(auto& ar, RecordOf<SphereArrays> auto& s) { ar(s.body, s.offset, s.radius, s.position); }
+void fields(auto& ar, RecordOf<ParticleContact> auto& c) {
+  ar(c.key, c.sphere_a, c.sphere_b, c.body_a, c.body_b, c.history, c.touching, c.force, c.point, c.overlap);
+}
+void fields(auto& ar, RecordOf<WallContactState> auto& c) {
+  ar(c.body, c.sphere, c.group, c.shape, c.feature, c.history, c.force, c.torque, c.point, c.overlap);
+}
+
+// Arrays whose elements are stored exactly as they lie in memory (a Vec3 is x, y, z).
+template <class T>
+constexpr bool kFlat = std::is_arithmetic_v<T> && !std::is_same_v<T, bool>;
+template <>
+constexpr bool kFlat<Vec3> = true;
+static_assert(sizeof(Vec3) == 3 * sizeof(double));
+
 // Appends to a caller's buffer, so that a buffer kept between calls keeps its capacity.
 class Out {
  public:
   explicit Out(std::string& buf) : buf_(buf) { buf_.clear(); }
+  template <class... T>
+  void operator()(const T&... v) {
+    (put(v), ...);
+  }
   template <class T>
     requires std::is_arithmetic_v<T>
   void put(T v) {
     buf_.append(reinterpret_cast<const char*>(&v), sizeof v);
   }
-  void put(const Vec3& v) {
-    put(v.x());
-    put(v.y());
-    put(v.z());
-  }
-  void put(const Quat& q) {
-    put(q.w());
-    put(q.x());
-    put(q.y());
-    put(q.z());
-  }
-  void put(const Pose& p) {
-    put(p.rotation);
-    put(p.translation);
-  }
-  void put(const std::array<int, 3>& a) {
-    for (int v : a) put(v);
-  }
-  void put(const ContactHistory& h) {
-    put(h.tangential);
-    put(h.rolling);
-  }
+  void put(bool v) { put(static_cast<std::uint8_t>(v)); }
   void put(const std::string& s) {
     put(static_cast<std::uint64_t>(s.size()));
     buf_.append(s);
   }
+  template <class R>
+    requires requires(Out& o, const R& r) { fields(o, r); }
+  void put(const R& r) {
+    fields(*this, r);
+  }
   template <class T>
   void put(const std::vector<T>& v) {
     put(static_cast<std::uint64_t>(v.size()));
-    if constexpr (std::is_arithmetic_v<T> || std::is_same_v<T, Vec3>) {
-      // Same bytes as element by element (a Vec3 is x, y, z without padding), in one append.
-      static_assert(sizeof(Vec3) == 3 * sizeof(double));
+    if constexpr (kFlat<T>) {
       buf_.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
     } else {
       for (const T& x : v) put(x);
@@ -71,6 +89,10 @@ class Out {
 class In {
  public:
   explicit In(std::string_view b) : b_(b) {}
+  template <class... T>
+  void operator()(T&... v) {
+    (get(v), ...);
+  }
   template <class T>
     requires std::is_arithmetic_v<T>
   void get(T& v) {
@@ -78,43 +100,33 @@ class In {
     std::memcpy(&v, b_.data() + pos_, sizeof v);
     pos_ += sizeof v;
   }
-  void get(Vec3& v) {
-    get(v.x());
-    get(v.y());
-    get(v.z());
-  }
-  void get(Quat& q) {
-    get(q.w());
-    get(q.x());
-    get(q.y());
-    get(q.z());
-  }
-  void get(Pose& p) {
-    get(p.rotation);
-    get(p.translation);
-  }
-  void get(std::array<int, 3>& a) {
-    for (int& v : a) get(v);
-  }
-  void get(ContactHistory& h) {
-    get(h.tangential);
-    get(h.rolling);
+  void get(bool& v) {
+    std::uint8_t b = 0;
+    get(b);
+    v = b != 0;
   }
   void get(std::string& s) {
     const std::uint64_t n = count(1);
     s.assign(b_.data() + pos_, n);
     pos_ += n;
   }
+  template <class R>
+    requires requires(In& in, R& r) { fields(in, r); }
+  void get(R& r) {
+    fields(*this, r);
+  }
   template <class T>
   void get(std::vector<T>& v) {
-    const std::uint64_t n = count(1);
-    v.resize(n);
-    for (T& x : v) get(x);
-  }
-  bool get_bool() {
-    std::uint8_t b = 0;
-    get(b);
-    return b != 0;
+    if constexpr (kFlat<T>) {
+      const std::uint64_t n = count(sizeof(T));
+      v.resize(n);
+      std::memcpy(v.data(), b_.data() + pos_, n * sizeof(T));
+      pos_ += n * sizeof(T);
+    } else {
+      const std::uint64_t n = count(1);
+      v.resize(n);
+      for (T& x : v) get(x);
+    }
   }
   bool at_end() const { return pos_ == b_.size(); }
 
@@ -148,85 +160,14 @@ void Simulation::save_state(std::string& bytes) const {
   o.put(kStateVersion);
   // Set-up fingerprint, checked on restore.
   o.put(static_cast<std::uint64_t>(templates_.size()));
-  for (const auto& t : templates_) {
-    o.put(static_cast<std::uint64_t>(t.spheres.size()));
-    o.put(t.mass);
-  }
-  o.put(static_cast<std::uint64_t>(walls_.size()));
-  o.put(static_cast<std::uint64_t>(materials_.size()));
-  o.put(dt_info_.dt);
-  o.put(dt_info_.limit);
-  o.put(dt_info_.fraction);
-  o.put(dt_info_.method);
-  o.put(skin_);
-  o.put(time_);
-  o.put(step_);
-  o.put(rebuilds_);
-  o.put(next_id_);
-  o.put(static_cast<std::uint8_t>(prepared_));
-  o.put(static_cast<std::uint8_t>(need_rebuild_));
-
-  o.put(bodies_.id);
-  o.put(bodies_.template_index);
-  o.put(bodies_.position);
-  o.put(bodies_.velocity);
-  o.put(bodies_.orientation);
-  o.put(bodies_.angular_momentum_body);
-  o.put(bodies_.force);
-  o.put(bodies_.torque);
-  o.put(bodies_.mass);
-  o.put(bodies_.inv_inertia);
-  o.put(bodies_.first_sphere);
-
-  o.put(spheres_.body);
-  o.put(spheres_.offset);
-  o.put(spheres_.radius);
-  o.put(spheres_.position);
-
-  o.put(static_cast<std::uint64_t>(pcontacts_.size()));
-  for (const auto& c : pcontacts_) {
-    o.put(c.key);
-    o.put(c.sphere_a);
-    o.put(c.sphere_b);
-    o.put(c.body_a);
-    o.put(c.body_b);
-    o.put(c.history);
-    o.put(static_cast<std::uint8_t>(c.touching));
-    o.put(c.force);
-    o.put(c.point);
-    o.put(c.overlap);
-  }
-
-  o.put(cand_key_);
-  o.put(cand_sphere_a_);
-  o.put(cand_sphere_b_);
-  o.put(cand_warm_);
-  o.put(cand_gap_);
-
-  o.put(static_cast<std::uint64_t>(wcontacts_.size()));
-  for (const auto& c : wcontacts_) {
-    o.put(c.body);
-    o.put(c.sphere);
-    o.put(c.group);
-    o.put(c.shape);
-    o.put(c.feature);
-    o.put(c.history);
-    o.put(c.force);
-    o.put(c.torque);
-    o.put(c.point);
-    o.put(c.overlap);
-  }
-  o.put(wall_group_start_);
-  o.put(wall_candidates_);
-  o.put(wall_cand_gap_);
-  o.put(ref_sphere_pos_);
-  o.put(ref_body_pos_);
-  o.put(ref_wall_pose_);
-  for (const auto& w : walls_) {
-    o.put(w.pose);
-    o.put(w.force);
-    o.put(w.torque);
-  }
+  for (const auto& t : templates_) o(static_cast<std::uint64_t>(t.spheres.size()), t.mass);
+  o(static_cast<std::uint64_t>(walls_.size()), static_cast<std::uint64_t>(materials_.size()));
+  o(dt_info_, skin_, time_, step_, rebuilds_, next_id_, prepared_, need_rebuild_);
+  o(bodies_, spheres_, pcontacts_);
+  o(cand_key_, cand_sphere_a_, cand_sphere_b_, cand_warm_, cand_gap_);
+  o(wcontacts_, wall_group_start_, wall_candidates_, wall_cand_gap_);
+  o(ref_sphere_pos_, ref_body_pos_, ref_wall_pose_);
+  for (const auto& w : walls_) o(w.pose, w.force, w.torque);
 }
 
 void Simulation::restore_state(std::string_view bytes) {
@@ -249,8 +190,7 @@ void Simulation::restore_state(std::string_view bytes) {
   for (const auto& t : templates_) {
     std::uint64_t ns = 0;
     double mass = 0;
-    in.get(ns);
-    in.get(mass);
+    in(ns, mass);
     if (ns != t.spheres.size() || mass != t.mass) mismatch(fmt::format("template '{}'", t.name));
   }
   in.get(n);
@@ -258,40 +198,18 @@ void Simulation::restore_state(std::string_view bytes) {
   in.get(n);
   if (n != static_cast<std::uint64_t>(materials_.size())) mismatch("the materials");
   TimeStepInfo dt;
-  in.get(dt.dt);
-  in.get(dt.limit);
-  in.get(dt.fraction);
-  in.get(dt.method);
+  in(dt);
   if (dt.dt != dt_info_.dt) mismatch(fmt::format("the time step ({:.17g} s saved, {:.17g} s now)", dt.dt, dt_info_.dt));
 
   Simulation& s = *this;
   double skin = 0, time = 0;
   std::int64_t step = 0, rebuilds = 0, next_id = 0;
-  in.get(skin);
-  in.get(time);
-  in.get(step);
-  in.get(rebuilds);
-  in.get(next_id);
-  const bool prepared = in.get_bool();
-  const bool need_rebuild = in.get_bool();
+  bool prepared = false, need_rebuild = false;
+  in(skin, time, step, rebuilds, next_id, prepared, need_rebuild);
 
   BodyArrays b;
-  in.get(b.id);
-  in.get(b.template_index);
-  in.get(b.position);
-  in.get(b.velocity);
-  in.get(b.orientation);
-  in.get(b.angular_momentum_body);
-  in.get(b.force);
-  in.get(b.torque);
-  in.get(b.mass);
-  in.get(b.inv_inertia);
-  in.get(b.first_sphere);
   SphereArrays sp;
-  in.get(sp.body);
-  in.get(sp.offset);
-  in.get(sp.radius);
-  in.get(sp.position);
+  in(b, sp);
   const std::size_t nb = b.id.size(), ns = sp.body.size();
   auto bad = [](const char* what) { throw Error(fmt::format("simulation state: inconsistent {}", what)); };
   if (b.template_index.size() != nb || b.position.size() != nb || b.velocity.size() != nb ||
@@ -313,20 +231,8 @@ void Simulation::restore_state(std::string_view bytes) {
   };
 
   std::vector<ParticleContact> pc;
-  in.get(n);
-  if (n > bytes.size()) bad("particle contact count");
-  pc.resize(n);
-  for (auto& c : pc) {
-    in.get(c.key);
-    in.get(c.sphere_a);
-    in.get(c.sphere_b);
-    in.get(c.body_a);
-    in.get(c.body_b);
-    in.get(c.history);
-    c.touching = in.get_bool();
-    in.get(c.force);
-    in.get(c.point);
-    in.get(c.overlap);
+  in(pc);
+  for (const auto& c : pc) {
     check_sphere(c.sphere_a);
     check_sphere(c.sphere_b);
     check_body(c.body_a);
@@ -340,13 +246,8 @@ void Simulation::restore_state(std::string_view bytes) {
 
   std::vector<std::uint64_t> cand_key;
   std::vector<int> cand_a, cand_b;
-  std::vector<double> cand_warm;
-  in.get(cand_key);
-  in.get(cand_a);
-  in.get(cand_b);
-  in.get(cand_warm);
-  std::vector<double> cand_gap;
-  in.get(cand_gap);
+  std::vector<double> cand_warm, cand_gap;
+  in(cand_key, cand_a, cand_b, cand_warm, cand_gap);
   if (cand_a.size() != cand_key.size() || cand_b.size() != cand_key.size() || cand_warm.size() != cand_key.size() ||
       cand_gap.size() != cand_key.size())
     bad("candidate arrays");
@@ -360,38 +261,21 @@ void Simulation::restore_state(std::string_view bytes) {
   }
 
   std::vector<WallContactState> wc;
-  in.get(n);
-  if (n > bytes.size()) bad("wall contact count");
-  wc.resize(n);
-  for (auto& c : wc) {
-    in.get(c.body);
-    in.get(c.sphere);
-    in.get(c.group);
-    in.get(c.shape);
-    in.get(c.feature);
-    in.get(c.history);
-    in.get(c.force);
-    in.get(c.torque);
-    in.get(c.point);
-    in.get(c.overlap);
+  std::vector<int> wall_group_start;
+  std::vector<std::array<int, 3>> wall_candidates;
+  std::vector<double> wall_cand_gap;
+  std::vector<Vec3> ref_sphere, ref_body;
+  std::vector<Pose> ref_wall;
+  in(wc, wall_group_start, wall_candidates, wall_cand_gap);
+  in(ref_sphere, ref_body, ref_wall);
+  for (const auto& c : wc) {
     check_body(c.body);
     check_sphere(c.sphere);
     if (c.group < 0 || c.group >= static_cast<int>(walls_.size()) || c.shape < 0 ||
         c.shape >= static_cast<int>(walls_[c.group].shapes.size()))
       bad("wall contact");
   }
-  std::vector<int> wall_group_start;
-  std::vector<std::array<int, 3>> wall_candidates;
-  std::vector<Vec3> ref_sphere, ref_body;
-  std::vector<Pose> ref_wall;
-  in.get(wall_group_start);
-  in.get(wall_candidates);
-  std::vector<double> wall_cand_gap;
-  in.get(wall_cand_gap);
   if (wall_cand_gap.size() != wall_candidates.size()) bad("wall candidate gaps");
-  in.get(ref_sphere);
-  in.get(ref_body);
-  in.get(ref_wall);
   for (int v : wall_group_start)
     if (v < 0 || v > static_cast<int>(wc.size())) bad("wall contact groups");
   for (const auto& c : wall_candidates) {
@@ -403,11 +287,7 @@ void Simulation::restore_state(std::string_view bytes) {
   if (!ref_wall.empty() && ref_wall.size() != walls_.size()) bad("wall reference poses");
   std::vector<Pose> pose(walls_.size());
   std::vector<Vec3> wforce(walls_.size()), wtorque(walls_.size());
-  for (std::size_t g = 0; g < walls_.size(); ++g) {
-    in.get(pose[g]);
-    in.get(wforce[g]);
-    in.get(wtorque[g]);
-  }
+  for (std::size_t g = 0; g < walls_.size(); ++g) in(pose[g], wforce[g], wtorque[g]);
   if (!in.at_end()) throw Error("simulation state: extra bytes at the end");
 
   // Everything read and checked: commit.
