@@ -432,42 +432,41 @@ std::string Runner::find_blowup(bool check_overlaps) const {
         "materials' Young's modulus and the initial positions.",
         sim.dt(), sim.time_step_info().method, extra);
   };
+  // "the simulation blew up at step 300 (t = 0.0066 s): body 5 at (x, y, z) m"
+  auto at = [&](int slot, const char* body) {
+    const Vec3& x = b.position[slot];
+    return fmt::format("the simulation blew up at step {} (t = {:.6g} s): {} {} at ({:.4g}, {:.4g}, {:.4g}) m",
+                       sim.step_count(), sim.time(), body, b.id[slot], x.x(), x.y(), x.z());
+  };
   for (std::size_t i = 0; i < b.size(); ++i) {
     const bool finite = b.position[i].allFinite() && b.velocity[i].allFinite() &&
                         b.angular_momentum_body[i].allFinite() && b.orientation[i].coeffs().allFinite();
     const double speed = finite ? b.velocity[i].norm() : 0.0;
     if (finite && speed <= opt_.max_speed) continue;
-    const Vec3& x = b.position[i];
-    return fmt::format("the simulation blew up at step {} (t = {:.6g} s): body {} at ({:.4g}, {:.4g}, {:.4g}) m has {}. {}",
-                       sim.step_count(), sim.time(), b.id[i], x.x(), x.y(), x.z(),
+    return fmt::format("{} has {}. {}", at(i, "body"),
                        finite ? fmt::format("speed {:.3g} m/s (limit {:.3g} m/s)", speed, opt_.max_speed)
                               : std::string("a non-finite (NaN) position, orientation or velocity"),
                        cause(""));
   }
   if (!check_overlaps) return {};
+  auto too_deep = [&](double overlap, double r, const char* whose) {
+    return fmt::format("{:.3g} mm, {:.0f} % of {} radius (sphere radius, or an ellipsoid's smallest semi-axis; limit "
+                       "{:.0f} %), far beyond the contact law's range",
+                       1e3 * overlap, 100 * overlap / r, whose, 100 * opt_.max_overlap_fraction);
+  };
   for (const auto& c : sim.particle_contacts()) {
     if (!c.touching) continue;
     const double r = overlap_scale(sim, c);
     if (c.overlap <= opt_.max_overlap_fraction * r) continue;
-    const Vec3& x = b.position[c.body_a];
-    return fmt::format(
-        "the simulation blew up at step {} (t = {:.6g} s): bodies {} at ({:.4g}, {:.4g}, {:.4g}) m and {} overlap by "
-        "{:.3g} mm, {:.0f} % of the smaller radius (sphere radius, or an ellipsoid's smallest semi-axis; limit "
-        "{:.0f} %), far beyond the contact law's range. {}",
-        sim.step_count(), sim.time(), b.id[c.body_a], x.x(), x.y(), x.z(), b.id[c.body_b], 1e3 * c.overlap,
-        100 * c.overlap / r, 100 * opt_.max_overlap_fraction, cause(""));
+    return fmt::format("{} and {} overlap by {}. {}", at(c.body_a, "bodies"), b.id[c.body_b],
+                       too_deep(c.overlap, r, "the smaller"), cause(""));
   }
   for (const auto& c : sim.wall_contacts()) {
     const double r = overlap_scale(sim, c.sphere);
     if (c.overlap <= opt_.max_overlap_fraction * r) continue;
-    const Vec3& x = b.position[c.body];
-    return fmt::format(
-        "the simulation blew up at step {} (t = {:.6g} s): body {} at ({:.4g}, {:.4g}, {:.4g}) m overlaps wall group "
-        "'{}' by {:.3g} mm, {:.0f} % of its radius (sphere radius, or an ellipsoid's smallest semi-axis; limit "
-        "{:.0f} %), far beyond the contact law's range. {}",
-        sim.step_count(), sim.time(), b.id[c.body], x.x(), x.y(), x.z(), sim.wall_groups()[c.group].name,
-        1e3 * c.overlap, 100 * c.overlap / r, 100 * opt_.max_overlap_fraction,
-        cause(" (a wall moving too fast, or too soft a contact)"));
+    return fmt::format("{} overlaps wall group '{}' by {}. {}", at(c.body, "body"), sim.wall_groups()[c.group].name,
+                       too_deep(c.overlap, r, "its"),
+                       cause(" (a wall moving too fast, or too soft a contact)"));
   }
   return {};
 }

@@ -210,6 +210,37 @@ TEST(RunBlowUp, EllipsoidOverlapBelowHalfTheSmallestSemiAxisRuns) {
   }
 }
 
+TEST(RunBlowUp, EllipsoidSunkIntoAWallIsMeasuredAgainstTheSmallestSemiAxis) {
+  // The same egg lying flat, its centre 1.1 mm above a floor: 1.7 mm deep in the floor.
+  const fs::path dir = runtest::temp_dir("blowup_egg_wall");
+  Scenario sc = load_scenario_text(R"(simulation: {duration: 0.0002, time_step: 1.0e-6, gravity: [0, 0, 0]}
+materials:
+  soft: {density: 1200, youngs_modulus: 1.0e5, poisson_ratio: 0.3}
+interactions:
+  - {materials: [soft, soft], restitution: 0.9, friction: 0.3}
+templates:
+  egg: {model: ellipsoid, size: {L: 8 mm, W: 6.8 mm, T: 5.6 mm}, material: soft}
+walls:
+  - {name: floor, type: plane, point: [0, 0, 0], normal: [0, 0, 1], material: soft}
+particles:
+  - {template: egg, position: [0, 0, 0.0011]}
+)",
+                                   "egg.yaml");
+  RunOptions o;
+  o.out_dir = dir.string();
+  o.quiet = true;
+  o.blowup_check_every = 1;
+  Runner r(sc, o);
+  std::string m;
+  try {
+    r.run();
+    ADD_FAILURE() << "no blow-up";
+  } catch (const BlowUpError& e) {
+    m = e.what();
+  }
+  EXPECT_NE(m.find("overlaps wall group 'floor' by 1.7 mm, 61 % of its radius"), std::string::npos) << m;
+}
+
 TEST(RunBlowUp, RunawayOverlapIsCaught) {
   // A deep overlap with a soft contact: the spheres stay interpenetrated beyond half a
   // radius, which no contact law is meant for.

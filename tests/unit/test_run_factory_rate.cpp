@@ -1,6 +1,7 @@
 // Factories that insert at a rate during a run (issue #4, "at once or at a rate"): the first
 // particle at `start`, then one every 1/rate, each placed clear of the particles already there
 // and of the walls at their current poses; reproducible, and continued exactly by a resume.
+#include "run_test_support.hpp"
 #include "soydem/runner.hpp"
 
 #include <gtest/gtest.h>
@@ -33,21 +34,13 @@ factories:
      region: {lo: [-0.02, -0.02, 0.06], hi: [0.02, 0.02, 0.08]}}
 )";
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 }  // namespace
 
 TEST(FactoryRate, InsertsOnScheduleWithoutOverlaps) {
   Scenario sc = load_scenario_text(kHopper, "hopper.yaml");
   EXPECT_EQ(sc.sim->bodies().size(), 0u);
   ASSERT_EQ(sc.timed_factories.size(), 1u);
-  const fs::path dir = fs::temp_directory_path() / "soydem_test_factory_rate";
-  fs::remove_all(dir);
+  const fs::path dir = runtest::temp_dir("factory_rate");
   RunOptions ro;
   ro.out_dir = dir.string();
   ro.quiet = true;
@@ -87,10 +80,8 @@ TEST(FactoryRate, InsertsOnScheduleWithoutOverlaps) {
 }
 
 TEST(FactoryRate, AResumedRunInsertsTheSameParticles) {
-  const fs::path full = fs::temp_directory_path() / "soydem_test_factory_rate_full";
-  const fs::path part = fs::temp_directory_path() / "soydem_test_factory_rate_part";
-  fs::remove_all(full);
-  fs::remove_all(part);
+  const fs::path full = runtest::temp_dir("factory_rate_full");
+  const fs::path part = runtest::temp_dir("factory_rate_part");
   RunOptions ro;
   ro.quiet = true;
   ro.checkpoint_every = 10;  // only the final checkpoint

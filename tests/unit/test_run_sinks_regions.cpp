@@ -4,6 +4,7 @@
 // region over the drain holds 10 at the start and none at the end. regions.csv and sinks.csv
 // hold the time series and the removals; summary.json the final numbers. A run interrupted
 // and resumed from its checkpoint writes the same files.
+#include "run_test_support.hpp"
 #include "soydem/runner.hpp"
 
 #include <gtest/gtest.h>
@@ -50,13 +51,6 @@ outputs:
   regions: 0.05
 )";
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 std::vector<std::vector<std::string>> csv_rows(const fs::path& p) {
   std::vector<std::vector<std::string>> rows;
   std::ifstream in(p);
@@ -69,12 +63,7 @@ std::vector<std::vector<std::string>> csv_rows(const fs::path& p) {
   return rows;
 }
 
-fs::path fresh_dir(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("soydem_test_sinks_" + name);
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path fresh_dir(const std::string& name) { return runtest::temp_dir("sinks_" + name); }
 
 }  // namespace
 
@@ -95,7 +84,7 @@ TEST(SinksAndRegions, CountsMatchTheGeometry) {
   EXPECT_EQ(runner.sink_counts()[1], 10u);  // drain
   EXPECT_EQ(sc.sim->bodies().size(), 15u);
 
-  const auto s = nlohmann::json::parse(slurp(dir / "summary.json"));
+  const auto s = nlohmann::json::parse(runtest::read_text(dir / "summary.json"));
   EXPECT_EQ(s["results"]["sinks"]["bin"], 5);
   EXPECT_EQ(s["results"]["sinks"]["drain"], 10);
   EXPECT_EQ(s["results"]["regions"]["above_drain"], 0);
@@ -196,9 +185,9 @@ TEST(SinksAndRegions, AResumedRunWritesTheSameCounts) {
     runner.resume(part.string());
     runner.write_summary(runner.run());
   }
-  EXPECT_EQ(slurp(full / "regions.csv"), slurp(part / "regions.csv"));
-  EXPECT_EQ(slurp(full / "sinks.csv"), slurp(part / "sinks.csv"));
-  const auto a = nlohmann::json::parse(slurp(full / "summary.json"));
-  const auto b = nlohmann::json::parse(slurp(part / "summary.json"));
+  EXPECT_EQ(runtest::read_text(full / "regions.csv"), runtest::read_text(part / "regions.csv"));
+  EXPECT_EQ(runtest::read_text(full / "sinks.csv"), runtest::read_text(part / "sinks.csv"));
+  const auto a = nlohmann::json::parse(runtest::read_text(full / "summary.json"));
+  const auto b = nlohmann::json::parse(runtest::read_text(part / "summary.json"));
   EXPECT_EQ(a["results"], b["results"]);
 }
