@@ -133,6 +133,18 @@ class MeshShape : public WallShape {
 };
 
 // ---------------------------------------------------------------------------------------
+namespace detail {
+// A rectangle as the sphere queries use it, built once by the shape that owns it: centre, unit
+// axes u, v and normal n = u x v, half-sizes, and which edges exist (bits 0 u-, 1 u+, 2 v-,
+// 3 v+; a missing edge is an inner corner of a box).
+struct RectGeometry {
+  Vec3 center{Vec3::Zero()}, u{Vec3::UnitX()}, v{Vec3::UnitY()}, n{Vec3::UnitZ()};
+  double hu = 0, hv = 0;
+  bool two_sided = true;
+  unsigned edges = 15u;
+};
+}  // namespace detail
+
 // A finite rectangle centred at `center`, spanned by the unit axes u and v (v is made
 // orthogonal to u), half-sizes half_u and half_v; its normal is u x v. A two-sided rectangle
 // is a thin sheet touched from both sides. A one-sided one touches only spheres whose centre
@@ -158,6 +170,7 @@ class RectangleShape : public WallShape {
   Vec3 center_, u_, v_, n_;
   double half_u_, half_v_;
   bool two_sided_;
+  detail::RectGeometry geom_;
   std::shared_ptr<const MeshShape> mesh_;
 };
 
@@ -192,6 +205,11 @@ class BoxShape : public WallShape {
  private:
   Vec3 lo_, hi_;
   unsigned faces_;
+  // The walls, built once in the constructor, so a query only reads them.
+  std::array<detail::RectGeometry, 6> walls_;
+  std::array<double, 6> plane_{};  // wall w's plane coordinate along axis w / 2
+  std::array<int, 6> wall_ids_{};  // the existing walls in order, wall_count_ of them
+  int wall_count_ = 0;
   std::shared_ptr<const MeshShape> mesh_;
 };
 

@@ -12,12 +12,7 @@ namespace soydem {
 
 namespace {
 
-struct RectGeometry {
-  Vec3 center, u, v, n;
-  double hu, hv;
-  bool two_sided;
-  unsigned edges;  // bits: 0 u-, 1 u+, 2 v-, 3 v+ (a missing edge is an inner corner)
-};
+using detail::RectGeometry;
 
 void rect_contacts(const RectGeometry& g, const Vec3& c, double r, double margin,
                    std::uint32_t feature_base, std::vector<WallContact>& out) {
@@ -87,6 +82,7 @@ RectangleShape::RectangleShape(const Vec3& center, const Vec3& u, const Vec3& v,
     throw Error("rectangle: axis v must be non-zero and not parallel to u");
   v_ = v_perp.normalized();
   n_ = u_.cross(v_);
+  geom_ = {center_, u_, v_, n_, half_u_, half_v_, two_sided_, 15u};
   mesh_ = std::make_shared<MeshShape>(surface(0), "rectangle");
 }
 
@@ -97,7 +93,7 @@ void RectangleShape::ellipsoid_contacts(const Vec3& c, const Mat3& R, const Vec3
 
 void RectangleShape::sphere_contacts(const Vec3& c, double r, double margin,
                                      std::vector<WallContact>& out) const {
-  rect_contacts({center_, u_, v_, n_, half_u_, half_v_, two_sided_, 15u}, c, r, margin, 0, out);
+  rect_contacts(geom_, c, r, margin, 0, out);
 }
 
 Aabb RectangleShape::bounds() const {
@@ -115,7 +111,7 @@ std::string RectangleShape::describe() const {
 
 SurfaceMesh RectangleShape::surface(double) const {
   SurfaceMesh m;
-  rect_surface({center_, u_, v_, n_, half_u_, half_v_, two_sided_, 15u}, m);
+  rect_surface(geom_, m);
   return m;
 }
 
@@ -158,6 +154,11 @@ BoxShape::BoxShape(const Vec3& lo, const Vec3& hi, unsigned faces)
     throw Error(fmt::format("box: needs lo < hi in every axis (lo ({:g}, {:g}, {:g}), hi ({:g}, {:g}, {:g}))",
                             lo.x(), lo.y(), lo.z(), hi.x(), hi.y(), hi.z()));
   if (faces_ == 0) throw Error("box: no walls selected");
+  for (int w = 0; w < 6; ++w) {
+    walls_[w] = box_wall(lo_, hi_, w, faces_);
+    plane_[w] = w % 2 == 1 ? hi_[w / 2] : lo_[w / 2];
+    if (faces_ & (1u << w)) wall_ids_[wall_count_++] = w;
+  }
   mesh_ = std::make_shared<MeshShape>(surface(0), "box");
 }
 
@@ -169,15 +170,13 @@ void BoxShape::ellipsoid_contacts(const Vec3& c, const Mat3& R, const Vec3& semi
 void BoxShape::sphere_contacts(const Vec3& c, double r, double margin,
                                std::vector<WallContact>& out) const {
   // Farther than r + margin inside from every wall plane: no face or edge can be reached
-  // (the common case, so answer it before building the walls).
+  // (the common case, so answer it first).
   const double reach = r + margin;
   if ((c.array() > lo_.array() + reach).all() && (c.array() < hi_.array() - reach).all()) return;
-  for (int w = 0; w < 6; ++w) {
-    if (!(faces_ & (1u << w))) continue;
-    const int axis = w / 2;
-    const double plane = w % 2 == 1 ? hi_[axis] : lo_[axis];
-    if (std::abs(c[axis] - plane) >= reach) continue;  // what rect_contacts would find first
-    rect_contacts(box_wall(lo_, hi_, w, faces_), c, r, margin, static_cast<std::uint32_t>(16 * w), out);
+  for (int k = 0; k < wall_count_; ++k) {
+    const int w = wall_ids_[k];
+    if (std::abs(c[w / 2] - plane_[w]) >= reach) continue;  // what rect_contacts would find first
+    rect_contacts(walls_[w], c, r, margin, static_cast<std::uint32_t>(16 * w), out);
   }
 }
 
@@ -195,8 +194,7 @@ std::string BoxShape::describe() const {
 
 SurfaceMesh BoxShape::surface(double) const {
   SurfaceMesh m;
-  for (int w = 0; w < 6; ++w)
-    if (faces_ & (1u << w)) rect_surface(box_wall(lo_, hi_, w, faces_), m);
+  for (int k = 0; k < wall_count_; ++k) rect_surface(walls_[wall_ids_[k]], m);
   return m;
 }
 
