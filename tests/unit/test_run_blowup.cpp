@@ -108,10 +108,10 @@ TEST(RunBlowUp, SmallInitialOverlapIsAccepted) {
   EXPECT_NO_THROW(r.run());
 }
 
-// Two balls `distance` apart (overlapping), the start check off, run until they blow up: the
-// message ("" and a failure when they do not). check_every 0 keeps the default.
-std::string blow_up_of_two_balls(const fs::path& dir, double distance, double youngs_modulus, int check_every = 0) {
-  Scenario sc = load_scenario_text(two_balls(distance, youngs_modulus), "balls.yaml");
+// Runs a config with the start check off until it blows up: the message ("" and a failure
+// when it does not). check_every 0 keeps the default.
+std::string blow_up_of(const std::string& yaml, const fs::path& dir, int check_every = 0) {
+  Scenario sc = load_scenario_text(yaml, "case.yaml");
   RunOptions o;
   o.out_dir = dir.string();
   o.quiet = true;
@@ -125,6 +125,11 @@ std::string blow_up_of_two_balls(const fs::path& dir, double distance, double yo
   }
   ADD_FAILURE() << "no blow-up";
   return "";
+}
+
+// Two balls `distance` apart (overlapping).
+std::string blow_up_of_two_balls(const fs::path& dir, double distance, double youngs_modulus, int check_every = 0) {
+  return blow_up_of(two_balls(distance, youngs_modulus), dir, check_every);
 }
 
 TEST(RunBlowUp, AllowedOverlapWithHugeStiffnessBlowsUpAndNamesTheCause) {
@@ -166,21 +171,7 @@ particles:
 TEST(RunBlowUp, EllipsoidOverlapIsMeasuredAgainstTheSmallestSemiAxis) {
   // 1.7 mm: 61 % of the 2.8 mm semi-axis (caught), 43 % of the 4 mm bounding radius (which
   // the check used to measure against, and would have let pass).
-  const fs::path dir = runtest::temp_dir("blowup_eggs");
-  Scenario sc = load_scenario_text(two_eggs(0.0017), "eggs.yaml");
-  RunOptions o;
-  o.out_dir = dir.string();
-  o.quiet = true;
-  o.allow_initial_overlap = true;
-  o.blowup_check_every = 1;
-  Runner r(sc, o);
-  std::string m;
-  try {
-    r.run();
-    ADD_FAILURE() << "no blow-up";
-  } catch (const BlowUpError& e) {
-    m = e.what();
-  }
+  const std::string m = blow_up_of(two_eggs(0.0017), runtest::temp_dir("blowup_eggs"), 1);
   EXPECT_NE(m.find("bodies 0 at"), std::string::npos) << m;
   EXPECT_NE(m.find("overlap by 1.7 mm, 61 % of the smaller radius"), std::string::npos) << m;
   EXPECT_NE(m.find("smallest semi-axis; limit 50 %"), std::string::npos) << m;
@@ -212,8 +203,7 @@ TEST(RunBlowUp, EllipsoidOverlapBelowHalfTheSmallestSemiAxisRuns) {
 
 TEST(RunBlowUp, EllipsoidSunkIntoAWallIsMeasuredAgainstTheSmallestSemiAxis) {
   // The same egg lying flat, its centre 1.1 mm above a floor: 1.7 mm deep in the floor.
-  const fs::path dir = runtest::temp_dir("blowup_egg_wall");
-  Scenario sc = load_scenario_text(R"(simulation: {duration: 0.0002, time_step: 1.0e-6, gravity: [0, 0, 0]}
+  const std::string m = blow_up_of(R"(simulation: {duration: 0.0002, time_step: 1.0e-6, gravity: [0, 0, 0]}
 materials:
   soft: {density: 1200, youngs_modulus: 1.0e5, poisson_ratio: 0.3}
 interactions:
@@ -225,19 +215,7 @@ walls:
 particles:
   - {template: egg, position: [0, 0, 0.0011]}
 )",
-                                   "egg.yaml");
-  RunOptions o;
-  o.out_dir = dir.string();
-  o.quiet = true;
-  o.blowup_check_every = 1;
-  Runner r(sc, o);
-  std::string m;
-  try {
-    r.run();
-    ADD_FAILURE() << "no blow-up";
-  } catch (const BlowUpError& e) {
-    m = e.what();
-  }
+                                  runtest::temp_dir("blowup_egg_wall"), 1);
   EXPECT_NE(m.find("overlaps wall group 'floor' by 1.7 mm, 61 % of its radius"), std::string::npos) << m;
 }
 
