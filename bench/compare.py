@@ -4,6 +4,7 @@
   python3 bench/compare.py                       # 4000 J-17 Yan-13B clumps, Hertz-Mindlin + CDT
   python3 bench/compare.py --model sphere        # 4000 spheres r = 3.3 mm
   python3 bench/compare.py --law linear          # linear spring-dashpot (LIGGGHTS hooke/stiffness)
+  python3 bench/compare.py --law linear --bed-law hertz --same-state   # linear law on the Hertz-settled bed
   python3 bench/compare.py --clumps 200 --json   # small check; one JSON object on stdout
 
 Steps (see bench/README.md):
@@ -16,6 +17,8 @@ Steps (see bench/README.md):
     inside the timed loop; figures from LIGGGHTS' own "Loop time");
  5. runs soydem's build/bench/bench_pile --json with 1 and 2 threads on the same N/model/law;
  6. prints both codes' particle-steps/s and sphere-steps/s and the ratios soydem / LIGGGHTS.
+With --repeat R, steps 4 and 5 alternate R times (LIGGGHTS, soydem, LIGGGHTS, ...) and the
+figures are medians, so that a change in the machine's load hits both codes alike.
 Python standard library only. Run from anywhere; paths are relative to the repository.
 """
 import argparse
@@ -23,6 +26,7 @@ import hashlib
 import json
 import os
 import platform
+import resource
 import shutil
 import subprocess
 import sys
@@ -117,9 +121,9 @@ def n_spheres(model):
     raise Stop(f"bench/liggghts/{template_name(model)}.lig has no NSPH")
 
 
-def lig_vars(a):
+def lig_vars(a, law=None):
     shape = "sphere" if a.model == "sphere" else "ms"
-    v = {"LIGDIR": LIGDIR, "SHAPE": shape, "TPL": template_name(a.model), "LAW": a.law, "DT": repr(DT),
+    v = {"LIGDIR": LIGDIR, "SHAPE": shape, "TPL": template_name(a.model), "LAW": law or a.law, "DT": repr(DT),
          "SKIN": repr(SKIN)}
     if shape == "sphere":
         v.update({"RSPH": repr(SPHERE_RADIUS), "RHO": repr(DENSITY)})
@@ -134,13 +138,14 @@ def var_args(v):
 
 
 def cache_paths(a):
+    """The settled bed's files: the bed is settled with a.bed_law (the timed law unless --bed-law)."""
     d = os.path.join(ROOT, "bench", "cache")
-    base = os.path.join(d, f"liggghts_{a.model}_{a.law}_{a.clumps}")
+    base = os.path.join(d, f"liggghts_{a.model}_{a.bed_law}_{a.clumps}")
     return d, base + ".restart", base + ".json", os.path.join(d, "logs")
 
 
 def settle_protocol(a, tpl_hash):
-    return {"clumps": a.clumps, "model": a.model, "law": a.law, "dt": DT, "skin": SKIN,
+    return {"clumps": a.clumps, "model": a.model, "law": a.bed_law, "dt": DT, "skin": SKIN,
             "batch": a.batch, "insert_every": a.insert_every, "settle_steps": a.settle_steps,
             "template_sha256": tpl_hash}
 
@@ -163,12 +168,12 @@ def liggghts_settle(a, tpl_hash):
     os.makedirs(logs, exist_ok=True)
     name = os.path.basename(rst)[:-len(".restart")]
     lg, screen = os.path.join(logs, name + "_settle.log"), os.path.join(logs, name + "_settle.screen")
-    v = lig_vars(a)
+    v = lig_vars(a, a.bed_law)
     v.update({"N": a.clumps, "BATCH": a.batch, "IEVERY": a.insert_every, "NSETTLE": a.settle_steps,
               "RST": rst + ".tmp"})
     cmd = ["mpirun", "--allow-run-as-root", "--bind-to", "none", "-np", "1", "liggghts",
            "-in", os.path.join(LIGDIR, "in.settle")] + var_args(v) + ["-log", lg]
-    log(f"settling {a.clumps} x {a.model} ({a.law}) in LIGGGHTS, once (4000 clumps: about 25 min); "
+    log(f"settling {a.clumps} x {a.model} ({a.bed_law}) in LIGGGHTS, once (4000 clumps: about 25 min); "
         f"progress in {os.path.relpath(screen, ROOT)}")
     t0 = time.time()
     with open(screen, "w") as out:
@@ -188,23 +193,40 @@ def liggghts_settle(a, tpl_hash):
     return info
 
 
-def liggghts_time(a, ranks):
+def children_cpu_s():
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def liggghts_time(a, ranks, rep=0, nbench=None):
+    """Times LIGGGHTS from the restart; also the CPU seconds (user + system) of mpirun and its ranks."""
     _, rst, _, logs = cache_paths(a)
     os.makedirs(logs, exist_ok=True)
-    name = f"liggghts_{a.model}_{a.law}_{a.clumps}_bench_np{ranks}"
+    bed = "" if a.bed_law == a.law else f"_on_{a.bed_law}_bed"
+    name = f"liggghts_{a.model}_{a.law}_{a.clumps}{bed}_bench_np{ranks}" + (f"_rep{rep}" if rep else "")
     lg, screen = os.path.join(logs, name + ".log"), os.path.join(logs, name + ".screen")
     v = lig_vars(a)
-    v.update({"RST": rst, "NBENCH": a.steps})
+    v.update({"RST": rst, "NBENCH": a.steps if nbench is None else nbench})
     cmd = ["mpirun", "--allow-run-as-root", "--bind-to", "core", "-np", str(ranks), "liggghts",
            "-in", os.path.join(LIGDIR, "in.bench")] + var_args(v) + ["-log", lg]
+    if nbench is not None:
+        name += f"_{nbench}steps"
+        lg, screen = os.path.join(logs, name + ".log"), os.path.join(logs, name + ".screen")
+        cmd[-1] = lg
+    load_before = load_average()
+    cpu0 = children_cpu_s()
     with open(screen, "w") as out:
         rc = run(cmd, stdout=out, stderr=subprocess.STDOUT, cwd=ROOT).returncode
+    cpu = children_cpu_s() - cpu0
     if rc != 0:
         raise Stop(f"LIGGGHTS timed run with {ranks} rank(s) failed (exit {rc}); see {screen}")
     fig = parse_log.figures(open(lg).read(), "timed")
     if fig.get("bodies") != a.clumps:
         raise Stop(f"LIGGGHTS timed run has {fig.get('bodies')} particles, not {a.clumps}; see {lg}")
     fig["log"] = os.path.relpath(lg, ROOT)
+    fig["cpu_s"] = cpu
+    fig["load_average_1min_before"] = load_before
+    fig["load_average_1min_after"] = load_average()
     log(f"LIGGGHTS {ranks} rank(s): {fig['steps_per_s']:.1f} steps/s, "
         f"{fig['particle_steps_per_s']:.3g} particle-steps/s, {fig['contacts']} contacts")
     return fig
@@ -214,12 +236,12 @@ def shared_state(a, soydem):
     """bench_pile's settled-state file made from LIGGGHTS' restart; returns its --cache folder."""
     d, rst, _, logs = cache_paths(a)
     folder = os.path.join(d, "from_liggghts")
-    out = os.path.join(folder, f"pile_{a.model}_{a.law}_{a.clumps}.bin")
+    out = os.path.join(folder, f"pile_{a.model}_{a.bed_law}_{a.clumps}.bin")
     if os.path.exists(out) and os.path.getmtime(out) > os.path.getmtime(rst):
         log(f"using {os.path.relpath(out, ROOT)} (LIGGGHTS' settled state for soydem)")
         return folder
     dump = rst[:-len(".restart")] + ".dump"
-    v = lig_vars(a)
+    v = lig_vars(a, a.bed_law)
     v.update({"RST": rst, "DUMP": dump})
     cmd = ["mpirun", "--allow-run-as-root", "--bind-to", "none", "-np", "1", "liggghts",
            "-in", os.path.join(LIGDIR, "in.dump")] + var_args(v) + ["-log", "none"]
@@ -239,12 +261,12 @@ def shared_state(a, soydem):
     return folder
 
 
-def soydem_time(a, bench_pile, cache=None):
+def soydem_time(a, bench_pile, cache=None, threads=None):
     if not os.path.exists(bench_pile):
         raise Stop(f"no {bench_pile}: build it first (cmake --build <build dir> --target bench_pile), "
                    f"or give --build-dir")
-    cmd = [bench_pile, "--clumps", str(a.clumps), "--model", a.model, "--law", a.law,
-           "--steps", str(a.soydem_steps), "--threads", ",".join(str(t) for t in a.threads), "--json"]
+    cmd = [bench_pile, "--clumps", str(a.clumps), "--model", a.model, "--law", a.law, "--settle-law", a.bed_law,
+           "--steps", str(a.soydem_steps), "--threads", ",".join(str(t) for t in threads or a.threads), "--json"]
     if cache:
         cmd += ["--cache", cache]
     p = run(cmd, stdout=subprocess.PIPE, text=True, cwd=ROOT)
@@ -304,7 +326,12 @@ def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--clumps", type=int, default=4000, help="number of particles (default 4000)")
     ap.add_argument("--model", default="yan-13", help="yan-13 (J-17 size; any soydem model with a template) or sphere")
-    ap.add_argument("--law", default="hertz", choices=["hertz", "linear"])
+    ap.add_argument("--law", default="hertz", choices=["hertz", "linear"], help="contact law of the timed part")
+    ap.add_argument("--bed-law", choices=["hertz", "linear"],
+                    help="time on the bed settled with this law (default: --law); both codes then start from "
+                         "that bed and run --law from it")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="alternate LIGGGHTS and soydem this many times and report medians (default 1)")
     ap.add_argument("--steps", type=int, help="LIGGGHTS timed steps (default: about 150 s on one rank)")
     ap.add_argument("--soydem-steps", type=int, help="soydem timed steps (default: the same as --steps)")
     ap.add_argument("--ranks", default="1,2", help="LIGGGHTS MPI ranks to time (default 1,2)")
@@ -331,13 +358,18 @@ def main():
         ap.error("--ranks and --threads take comma-separated integers, e.g. 1,2")
     if a.clumps < 1:
         ap.error("--clumps must be >= 1")
+    if a.repeat < 1:
+        ap.error("--repeat must be >= 1")
+    if a.bed_law is None:
+        a.bed_law = a.law
     if a.model != "sphere" and not os.path.exists(os.path.join(LIGDIR, template_name(a.model) + ".lig")) \
             and not os.path.exists(soydem_paths(a.build_dir)[0]):
         ap.error(f"--model {a.model}: no bench/liggghts/{template_name(a.model)}.lig (write it with make_template.py)")
 
     try:
         soydem, bench_pile = soydem_paths(a.build_dir)
-        res = {"clumps": a.clumps, "model": a.model, "law": a.law, "dt_s": DT, "skin_m": SKIN}
+        res = {"clumps": a.clumps, "model": a.model, "law": a.law, "bed_settled_with": a.bed_law, "dt_s": DT,
+               "skin_m": SKIN, "repeats": a.repeat}
         lig = {}
         if not a.skip_liggghts:
             ensure_tools(not a.no_install)
@@ -362,37 +394,83 @@ def main():
         if res["load_average_1min_before"] and res["load_average_1min_before"] > 0.5:
             log(f"warning: load average {res['load_average_1min_before']:.2f}: the machine is busy, "
                 f"figures will be low and noisy")
+        soy_cache = None
+        res["soydem_start_state"] = "own settle (bench_pile)"
+        if not a.skip_soydem and a.same_state:
+            if a.skip_liggghts:
+                ensure_tools(not a.no_install)
+                liggghts_settle(a, check_template(a.model, soydem) if a.model != "sphere" else "sphere")
+            soy_cache = shared_state(a, soydem)
+            res["soydem_start_state"] = "LIGGGHTS' settled state (" + os.path.relpath(soy_cache, ROOT) + ")"
+        if a.bed_law != a.law:
+            res["soydem_start_state"] += f", settled with the {a.bed_law} law"
+        # Alternate the codes: LIGGGHTS r ranks, soydem t threads, for each (r, t) pair, a.repeat times.
+        lig_runs = {r: [] for r in a.ranks}
+        soy_runs = {t: [] for t in a.threads}
+        pairs = list(zip(a.ranks, a.threads)) + [(r, None) for r in a.ranks[len(a.threads):]] \
+            + [(None, t) for t in a.threads[len(a.ranks):]]
+        # CPU seconds of a 1-step LIGGGHTS run (start, read_restart, set-up, report): subtracted from
+        # each timed run's CPU seconds, so that both codes' CPU figures cover the timed steps only.
+        lig_setup_cpu = {}
         if not a.skip_liggghts:
             for r in a.ranks:
-                lig[r] = liggghts_time(a, r)
-                res[f"liggghts_steps_per_s_{r}r"] = lig[r]["steps_per_s"]
-                res[f"liggghts_particle_steps_per_s_{r}r"] = lig[r]["particle_steps_per_s"]
-                res[f"liggghts_sphere_steps_per_s_{r}r"] = lig[r]["sphere_steps_per_s"]
-                res[f"liggghts_contacts_{r}r"] = lig[r]["contacts"]
+                lig_setup_cpu[r] = liggghts_time(a, r, nbench=1)["cpu_s"]
+        for rep in range(a.repeat):
+            for r, t in pairs:
+                if r is not None and not a.skip_liggghts:
+                    lig_runs[r].append(liggghts_time(a, r, rep if a.repeat > 1 else 0))
+                if t is not None and not a.skip_soydem:
+                    soy_runs[t].append(soydem_time(a, bench_pile, soy_cache, [t]))
+
+        def med(xs):
+            xs = sorted(x for x in xs if x is not None)
+            if not xs:
+                return None
+            n = len(xs)
+            return xs[n // 2] if n % 2 else 0.5 * (xs[n // 2 - 1] + xs[n // 2])
+
+        if not a.skip_liggghts:
+            for r in a.ranks:
+                runs = lig_runs[r]
+                lig[r] = runs[-1]
+                for key in ("steps_per_s", "particle_steps_per_s", "sphere_steps_per_s"):
+                    res[f"liggghts_{key}_{r}r"] = med([x[key] for x in runs])
+                res[f"liggghts_contacts_{r}r"] = runs[-1]["contacts"]
+                res[f"liggghts_setup_cpu_s_{r}r"] = lig_setup_cpu[r]
+                res[f"liggghts_particle_steps_per_cpu_s_{r}r"] = med(
+                    [a.clumps * a.steps / (x["cpu_s"] - lig_setup_cpu[r]) if x["cpu_s"] > lig_setup_cpu[r] else None
+                     for x in runs])
+                if a.repeat > 1:
+                    res[f"liggghts_particle_steps_per_s_{r}r_runs"] = [x["particle_steps_per_s"] for x in runs]
+                    res[f"liggghts_load_average_before_{r}r_runs"] = [x["load_average_1min_before"] for x in runs]
             first = lig[a.ranks[0]]
             res["liggghts_timed_state"] = {k: first.get(k) for k in
                                            ("bodies", "atoms", "contacts", "kinetic_energy_J", "zmax_m",
                                             "neighbour_pairs", "neighbour_builds")}
-        soy = {}
-        res["soydem_start_state"] = "own settle (bench_pile)"
         if not a.skip_soydem:
-            cache = None
-            if a.same_state:
-                if a.skip_liggghts:
-                    ensure_tools(not a.no_install)
-                    liggghts_settle(a, check_template(a.model, soydem) if a.model != "sphere" else "sphere")
-                cache = shared_state(a, soydem)
-                res["soydem_start_state"] = "LIGGGHTS' settled state (" + os.path.relpath(cache, ROOT) + ")"
-            soy = soydem_time(a, bench_pile, cache)
-            for k, v in soy.items():
-                if k.startswith("soydem_"):
-                    res[k] = v
+            for t in a.threads:
+                runs = soy_runs[t]
+                for k, v in runs[-1].items():
+                    if k.startswith("soydem_"):
+                        res[k] = v
+                for key in ("particle_steps_per_s", "sphere_steps_per_s"):
+                    res[f"soydem_{key}_{t}t"] = med([x.get(f"soydem_{key}_{t}t") for x in runs])
+                res[f"soydem_particle_steps_per_cpu_s_{t}t"] = med(
+                    [a.clumps * a.soydem_steps / (x[f"soydem_cpu_user_s_{t}t"] + x[f"soydem_cpu_sys_s_{t}t"])
+                     for x in runs if x.get(f"soydem_cpu_user_s_{t}t")])
+                if a.repeat > 1:
+                    res[f"soydem_particle_steps_per_s_{t}t_runs"] = [x.get(f"soydem_particle_steps_per_s_{t}t")
+                                                                     for x in runs]
+                    res[f"soydem_load_average_before_{t}t_runs"] = [x.get(f"soydem_load_average_before_{t}t")
+                                                                    for x in runs]
         for t, r in zip(a.threads, a.ranks):
             sp = res.get(f"soydem_particle_steps_per_s_{t}t")
             lp = res.get(f"liggghts_particle_steps_per_s_{r}r")
             res[f"ratio_{t}t"] = ratio(sp, lp)
             res[f"ratio_sphere_{t}t"] = ratio(res.get(f"soydem_sphere_steps_per_s_{t}t"),
                                               res.get(f"liggghts_sphere_steps_per_s_{r}r"))
+            res[f"ratio_cpu_{t}t"] = ratio(res.get(f"soydem_particle_steps_per_cpu_s_{t}t"),
+                                           res.get(f"liggghts_particle_steps_per_cpu_s_{r}r"))
         if len(a.threads) > 1:
             res[f"soydem_scaling_{a.threads[-1]}t"] = ratio(res.get(f"soydem_particle_steps_per_s_{a.threads[-1]}t"),
                                                             res.get(f"soydem_particle_steps_per_s_{a.threads[0]}t"))
@@ -406,17 +484,22 @@ def main():
     if a.json:
         print(json.dumps(res, indent=2))
         return 0
-    print(f"\n{a.clumps} x {a.model} ({a.law}), J-17 material, dt {DT:g} s, skin {SKIN * 1e3:g} mm; "
-          f"LIGGGHTS {a.steps} timed steps, soydem {a.soydem_steps}")
+    print(f"\n{a.clumps} x {a.model} ({a.law} law, on the {a.bed_law}-settled bed), J-17 material, dt {DT:g} s, "
+          f"skin {SKIN * 1e3:g} mm; LIGGGHTS {a.steps} timed steps, soydem {a.soydem_steps}"
+          + (f"; medians of {a.repeat} alternating runs" if a.repeat > 1 else ""))
     cols = [(f"soydem {t}t", "soydem", t) for t in a.threads] + [(f"LIGGGHTS {r}r", "liggghts", r) for r in a.ranks]
     print(f"{'':18}" + "".join(f"{c[0]:>14}" for c in cols) + "".join(f"{'ratio ' + str(t) + 't':>10}" for t in a.threads))
-    for label, key in (("particle-steps/s", "particle_steps_per_s"), ("sphere-steps/s", "sphere_steps_per_s")):
+    for label, key, rkey in (("particle-steps/s", "particle_steps_per_s", "ratio"),
+                             ("sphere-steps/s", "sphere_steps_per_s", "ratio_sphere"),
+                             ("p.-steps/CPU s", "particle_steps_per_cpu_s", "ratio_cpu")):
         row = f"{label:18}"
         for _, code, n in cols:
             row += f"{fmt(res.get(f'{code}_{key}_{n}' + ('t' if code == 'soydem' else 'r'))):>14}"
         for t in a.threads:
-            row += f"{fmt(res.get(f'ratio_{t}t' if key == 'particle_steps_per_s' else f'ratio_sphere_{t}t')):>10}"
+            row += f"{fmt(res.get(f'{rkey}_{t}t')):>10}"
         print(row)
+    print("p.-steps/CPU s: particle-steps per CPU second (user + system) of the timed steps, less sensitive to a busy "
+          "machine than the wall-clock figures")
     print("ratio = soydem n threads / LIGGGHTS n ranks; soydem started from: " + res["soydem_start_state"])
     if "liggghts_settled_state" in res:
         s = res["liggghts_settled_state"]
