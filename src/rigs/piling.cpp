@@ -28,7 +28,7 @@ RigParams piling_params(const std::string& variety, bool quick) {
   p.add({"size-sd", 0.04, "1", "relative standard deviation of L, W, T (0: all seeds the mean size)", true});
   p.add({"rest-speed", 0.01, "m/s", "at rest when the mean kinetic energy is that of this speed", true});
   p.add({"settle-time", quick ? 0.3 : 1.5, "s", "longest settling before the plugboard opens", true});
-  p.add({"run-time", quick ? 0.5 : 3.0, "s", "longest draining after the plugboard opens", true});
+  p.add({"run-time", quick ? 1.5 : 3.0, "s", "longest draining after the plugboard opens", true});
   p.add({"sink-depth", quick ? 0.01 : 0.02, "m", "seeds this far below the floor are removed", true});
   p.add({"pixels-per-mm", 4.0, "1", "scale of the rendered front view", true});
   p.add({"vtk-interval", 0.05, "s", "simulated time between VTK frames", true});
@@ -133,6 +133,9 @@ PilingResult run_piling(const RigCommon& c, const RigParams& p) {
     for (const Vec3& x : s.bodies().position) any = any || x.z() < sink;
     if (any) s.remove_bodies([&](std::size_t i) { return s.bodies().position[i].z() < sink; });
   };
+  // The pile is what is left in the box: seeds below the floor fall freely to the sink and
+  // must not keep the run going.
+  proc.rest_counts = [](const Simulation& s, std::size_t i) { return s.bodies().position[i].z() > 0; };
   const detail::ProcedureOutcome o = detail::run_procedure(sc, c, dir, proc);
   res.particles_left = 0;
   for (const Vec3& x : sim.bodies().position) res.particles_left += x.z() > 0 ? 1 : 0;

@@ -97,6 +97,19 @@ bool at_rest(const Simulation& sim, double v_rest) {
   return sim.kinetic_energy() < 0.5 * mass * v_rest * v_rest;
 }
 
+bool at_rest(const Simulation& sim, double v_rest, const std::function<bool(const Simulation&, std::size_t)>& counts) {
+  if (!counts) return at_rest(sim, v_rest);
+  const BodyArrays& b = sim.bodies();
+  double mass = 0, ke = 0;
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    if (!counts(sim, i)) continue;
+    mass += b.mass[i];
+    const Vec3& pi = b.angular_momentum_body[i];
+    ke += 0.5 * b.mass[i] * b.velocity[i].squaredNorm() + 0.5 * pi.dot(b.inv_inertia[i].cwiseProduct(pi));
+  }
+  return ke < 0.5 * mass * v_rest * v_rest || mass == 0;
+}
+
 WorkDir::WorkDir(const std::string& requested) {
   if (!requested.empty()) {
     path_ = requested;
@@ -172,7 +185,7 @@ ProcedureOutcome run_procedure(Scenario& sc, const RigCommon& c, const WorkDir& 
         return;
       }
     }
-    if (t >= open_time + open_duration + p.flow_min && at_rest(sim, p.v_rest)) end_reason = "at rest";
+    if (t >= open_time + open_duration + p.flow_min && at_rest(sim, p.v_rest, p.rest_counts)) end_reason = "at rest";
     else if (t >= open_time + p.run_limit) end_reason = "time limit";
   };
   auto stop = [&](const Simulation&) { return end_reason; };

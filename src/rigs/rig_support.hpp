@@ -38,6 +38,8 @@ FillRegion fill_region(double length, double width, double height, double inclin
 
 // Mean kinetic energy per body below that of the mean body moving at v_rest.
 bool at_rest(const Simulation& sim, double v_rest);
+// The same over the bodies `counts(sim, slot)` selects only (none selected: at rest).
+bool at_rest(const Simulation& sim, double v_rest, const std::function<bool(const Simulation&, std::size_t)>& counts);
 
 // A working folder: the user's, or a temporary one removed at the end.
 class WorkDir {
@@ -70,6 +72,9 @@ struct Procedure {
   std::function<void(Simulation&)> per_check;
   // Extra end condition of the flow phase ("all particles left the deck"); empty string = go on.
   std::function<std::string(const Simulation&)> done;
+  // The bodies the flow phase's at-rest test looks at (empty: all), e.g. only those still
+  // in the piling box, not those falling from the slot towards the sink.
+  std::function<bool(const Simulation&, std::size_t)> rest_counts;
 };
 
 struct ProcedureOutcome {

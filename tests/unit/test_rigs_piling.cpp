@@ -31,7 +31,11 @@ TEST(RigsPiling, QuickRunGivesTwoSimilarAngles) {
   EXPECT_LT(r.angle_left_deg, 50.0);
   EXPECT_GT(r.angle_right_deg, 10.0);
   EXPECT_LT(r.angle_right_deg, 50.0);
-  EXPECT_LT(std::abs(r.angle_left_deg - r.angle_right_deg), 6.0);
+  // The quick box's slopes are only about six seed lengths long: over 17 quick runs (nine
+  // seeds, eight of them also with the start mirrored in x) left minus right had mean +1.1 deg
+  // and standard deviation 5.3 deg (docs/rig-piling.md), so a single run is allowed 12 deg
+  // (2.3 sd); a real asymmetry of the rig is tested by RigsMirror, not here.
+  EXPECT_LT(std::abs(r.angle_left_deg - r.angle_right_deg), 12.0);
   EXPECT_NEAR(r.angle_mean_deg, 0.5 * (r.angle_left_deg + r.angle_right_deg), 1e-9);
   // Each slope is a real line of many outline points, not a few seeds.
   EXPECT_GE(r.fit.left.points, 60);
