@@ -1,0 +1,31 @@
+// The piling drain ends when the seeds left in the box are at rest: seeds falling from the
+// slot towards the sink are no part of the pile and must not keep the run going.
+#include "soydem/rigs.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+using namespace soydem;
+using namespace soydem::rigs;
+
+TEST(RigsDrain, SeedsFallingToTheSinkDoNotKeepTheDrainGoing) {
+  RigCommon c;
+  c.quick = true;
+  c.threads = 1;
+  c.vtk = false;
+  c.pictures = false;
+  RigParams p = piling_params(c.variety, true);
+  p.set_value("particles", 12);     // one layer on the floor
+  p.set_value("slot-length", 0.06);  // about half of them stand on the plugboard
+  p.set_value("sink-depth", 1.0);    // the sink 1 m down: a free fall of 0.45 s
+  p.set_value("run-time", 1.0);
+  const PilingResult r = run_piling(c, p);
+  ASSERT_LT(r.particles_left, r.particles) << "no seed fell through the slot";
+  ASSERT_GT(r.particles_left, 0u);
+  EXPECT_EQ(r.ended_by, "at rest");
+  // Ended before the first falling seed could reach the sink (0.05 s plugboard travel +
+  // sqrt(2 * 1 m / g) = 0.45 s): the falling seeds were still moving when the box was at rest.
+  const double fall = std::sqrt(2 * 1.0 / 9.81);
+  EXPECT_LT(r.simulated_time_s - r.settle_time_s, fall);
+}
