@@ -7,6 +7,7 @@
 #include <fmt/core.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include <algorithm>
 #include <filesystem>
 
 namespace soydem::rigs {
@@ -132,6 +133,18 @@ PilingResult run_piling(const RigCommon& c, const RigParams& p) {
     bool any = false;
     for (const Vec3& x : s.bodies().position) any = any || x.z() < sink;
     if (any) s.remove_bodies([&](std::size_t i) { return s.bodies().position[i].z() < sink; });
+  };
+  // The front view ends at box-height: a settled bed above it would be cut off (and would
+  // overflow a real box of that height).
+  const double H = p.get("box-height");
+  proc.on_open = [H](const Simulation& s) {
+    double top = 0;
+    for (std::size_t i = 0; i < s.bodies().size(); ++i)
+      top = std::max(top, s.bodies().position[i].z() + s.templates()[s.bodies().template_index[i]].bounding_radius);
+    if (top > H)
+      throw Error(fmt::format("piling box: the settled seeds reach {:.0f} mm, above the box height of {:.0f} mm "
+                              "(the front view would cut the pile off): raise --box-height or place fewer seeds",
+                              1e3 * top, 1e3 * H));
   };
   // The pile is what is left in the box: seeds below the floor fall freely to the sink and
   // must not keep the run going.

@@ -159,6 +159,7 @@ ProcedureOutcome run_procedure(Scenario& sc, const RigCommon& c, const WorkDir& 
   const fs::path d(dir.path());
   std::string end_reason;
   auto open_now = [&](double t, const std::string& why) {
+    if (p.on_open) p.on_open(sim);
     flowing = true;
     open_time = t;
     out.settle_ended_by = why;

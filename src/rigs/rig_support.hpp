@@ -72,6 +72,8 @@ struct Procedure {
   std::function<void(Simulation&)> per_check;
   // Extra end condition of the flow phase ("all particles left the deck"); empty string = go on.
   std::function<std::string(const Simulation&)> done;
+  // Called when the plugboard opens (may throw Error: the settled charge does not suit the rig).
+  std::function<void(const Simulation&)> on_open;
   // The bodies the flow phase's at-rest test looks at (empty: all), e.g. only those still
   // in the piling box, not those falling from the slot towards the sink.
   std::function<bool(const Simulation&, std::size_t)> rest_counts;

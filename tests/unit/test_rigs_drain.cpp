@@ -29,3 +29,21 @@ TEST(RigsDrain, SeedsFallingToTheSinkDoNotKeepTheDrainGoing) {
   const double fall = std::sqrt(2 * 1.0 / 9.81);
   EXPECT_LT(r.simulated_time_s - r.settle_time_s, fall);
 }
+
+TEST(RigsDrain, BedAboveTheBoxHeightIsAnErrorAtTheOpening) {
+  RigCommon c;
+  c.quick = true;
+  c.threads = 1;
+  c.vtk = false;
+  c.pictures = false;
+  RigParams p = piling_params(c.variety, true);
+  p.set_value("particles", 40);     // a bed one to two seeds deep (about 10 mm)
+  p.set_value("box-height", 0.006);  // lower than one seed lying flat: the walls are extended for the fill
+  p.set_value("settle-time", 0.15);
+  try {
+    (void)run_piling(c, p);
+    FAIL() << "expected an error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("--box-height"), std::string::npos) << e.what();
+  }
+}
