@@ -119,6 +119,7 @@ class Simulation {
   std::int64_t step_count() const { return step_; }
   double dt() const { return dt_info_.dt; }
   const TimeStepInfo& time_step_info() const { return dt_info_; }
+  double skin() const { return skin_; }  // the neighbour skin in use (set by prepare())
 
   const BodyArrays& bodies() const { return bodies_; }
   BodyArrays& bodies_mutable() { return bodies_; }

@@ -7,10 +7,8 @@
 #include <fmt/core.h>
 
 #include <algorithm>
-#include <cmath>
 #include <filesystem>
 #include <fstream>
-#include <limits>
 #include <sstream>
 
 namespace soydem {
@@ -689,13 +687,8 @@ Scenario load_scenario_text(const std::string& text, const std::string& name,
   } catch (const Error& e) {
     throw Error(fmt::format("{}: {}", name, e.what()));
   }
-  // The skin the engine uses (its rule for skin 0: a quarter of the smallest sub-sphere).
-  {
-    double rmin = std::numeric_limits<double>::infinity();
-    for (const auto& t : sim.templates()) rmin = std::min(rmin, t.min_radius());
-    const double skin = settings.skin > 0 ? settings.skin : (std::isfinite(rmin) ? 0.25 * rmin : 1e-3);
-    simn.record("skin", skin);
-  }
+  // The skin the engine uses (prepare() applies its rule for skin 0).
+  simn.record("skin", sim.skin());
   // Sections that were absent, as empty ones.
   nlohmann::ordered_json& res = *resolved;
   drop_unread_keys(res);
