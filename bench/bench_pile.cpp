@@ -382,6 +382,9 @@ int scaling(const Options& o) {
     e["median_wall_ns_per_particle_step"] = wall_ns.back();
     e["sphere_sphere_contacts_per_particle"] = last["soydem_sphere_sphere_contacts"].get<double>() / p.clumps;
     e["wall_contacts"] = last["soydem_wall_contacts"];
+    e["candidate_pairs_per_particle"] = last["soydem_candidate_pairs"].get<double>() / p.clumps;
+    e["wall_contacts_per_particle"] = last["soydem_wall_contacts"].get<double>() / p.clumps;
+    e["kinetic_energy_J"] = last["soydem_kinetic_energy_J"];
     e["rebuilds_in_timed_part"] = last["soydem_rebuilds"];
     e["peak_rss_bytes"] = rss;
     e["rss_before_simulation_bytes"] = rss0;
@@ -406,16 +409,19 @@ int scaling(const Options& o) {
   fmt::print("\n{} ({}), 1 thread, median of {} interleaved runs; time per particle-step from CPU seconds (user + "
              "system) and wall clock\n",
              o.model, o.law, o.repeat);
-  fmt::print("{:>7} {:>8} {:>6} {:>10} {:>7} {:>10} {:>9} {:>9} {:>9} {:>9}  {}\n", "N", "box mm", "steps",
-             "CPU ns/ps", "vs 4000", "wall ns/ps", "cont./N", "RSS MB", "KB/part.", "KB/sph.", "load at start");
+  fmt::print("{:>7} {:>8} {:>6} {:>10} {:>7} {:>10} {:>8} {:>8} {:>8} {:>8} {:>9} {:>8}  {}\n", "N", "box mm",
+             "steps", "CPU ns/ps", "vs 4000", "wall ns/ps", "cont./N", "wall/N", "cand./N", "RSS MB", "KB/part.",
+             "KB/sph.", "load at start");
   for (const auto& e : out["points"]) {
     std::string loads;
     for (const auto& l : e["load_average_1min_at_start"]) loads += fmt::format("{:.2f} ", l.get<double>());
-    fmt::print("{:>7} {:>8.0f} {:>6} {:>10.1f} {:>7.2f} {:>10.1f} {:>9.2f} {:>9.1f} {:>9.2f} {:>9.3f}  {}\n",
+    fmt::print("{:>7} {:>8.0f} {:>6} {:>10.1f} {:>7.2f} {:>10.1f} {:>8.2f} {:>8.3f} {:>8.1f} {:>8.1f} {:>9.2f} {:>8.3f}  "
+               "{}\n",
                e["clumps"].get<int>(), e["box_length_mm"].get<double>(), e["timed_steps"].get<int>(),
                e["median_cpu_ns_per_particle_step"].get<double>(), e["cpu_relative_to_4000"].get<double>(),
                e["median_wall_ns_per_particle_step"].get<double>(),
-               e["sphere_sphere_contacts_per_particle"].get<double>(), e["peak_rss_bytes"].get<double>() / 1e6,
+               e["sphere_sphere_contacts_per_particle"].get<double>(), e["wall_contacts_per_particle"].get<double>(),
+               e["candidate_pairs_per_particle"].get<double>(), e["peak_rss_bytes"].get<double>() / 1e6,
                e["peak_rss_kb_per_particle"].get<double>(), e["peak_rss_kb_per_sphere"].get<double>(), loads);
   }
   fmt::print("CPU time per particle-step within +-20 % of the 4000 figure: {}; load average {:.2f} before, {:.2f} "
