@@ -55,4 +55,17 @@ inline void free_rotation(double dt, const Vec3& inv_inertia, Vec3& pi, Quat& q)
   q.normalize();  // only removes round-off drift; each factor is a unit quaternion
 }
 
+// The same step for a body whose three principal moments are equal (a sphere): the angular
+// velocity pi / I is then fixed in the body frame, the exact motion is a rotation about it by
+// |omega| dt and pi does not change. One factor instead of the five of the splitting.
+inline void free_rotation_isotropic(double dt, double inv_inertia, const Vec3& pi, Quat& q) {
+  const double n2 = pi.squaredNorm();
+  if (n2 == 0.0) return;
+  const double n = std::sqrt(n2);
+  double hs, hc;
+  sin_cos(0.5 * dt * inv_inertia * n, hs, hc);
+  q = q * Quat(hc, hs * pi.x() / n, hs * pi.y() / n, hs * pi.z() / n);
+  q.normalize();
+}
+
 }  // namespace soydem::engine

@@ -322,8 +322,16 @@ void Simulation::prepare() {
 // ---------------------------------------------------------------------------------------
 // Integration.
 
-void Simulation::kick(double h) {
+void Simulation::kick(double h, bool rotation_current) {
   const std::size_t n = bodies_.size();
+  if (rotation_current) {
+#pragma omp parallel for schedule(static) if (n >= kParallelMin)
+    for (std::size_t i = 0; i < n; ++i) {
+      bodies_.velocity[i] += (h / bodies_.mass[i]) * bodies_.force[i];
+      bodies_.angular_momentum_body[i] += h * (body_rotation_[i].transpose() * bodies_.torque[i]);
+    }
+    return;
+  }
 #pragma omp parallel for schedule(static) if (n >= kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
     bodies_.velocity[i] += (h / bodies_.mass[i]) * bodies_.force[i];
@@ -336,15 +344,21 @@ void Simulation::drift(double dt) {
 #pragma omp parallel for schedule(static) if (n >= kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
     bodies_.position[i] += dt * bodies_.velocity[i];
-    engine::free_rotation(dt, bodies_.inv_inertia[i], bodies_.angular_momentum_body[i], bodies_.orientation[i]);
+    const Vec3& inv_i = bodies_.inv_inertia[i];
+    if (inv_i.x() == inv_i.y() && inv_i.y() == inv_i.z())
+      engine::free_rotation_isotropic(dt, inv_i.x(), bodies_.angular_momentum_body[i], bodies_.orientation[i]);
+    else
+      engine::free_rotation(dt, inv_i, bodies_.angular_momentum_body[i], bodies_.orientation[i]);
   }
 }
 
 void Simulation::update_sphere_positions() {
   const std::size_t n = bodies_.size();
+  body_rotation_.resize(n);
 #pragma omp parallel for schedule(static) if (n >= kParallelMin)
   for (std::size_t i = 0; i < n; ++i) {
     const Mat3 r = bodies_.orientation[i].toRotationMatrix();
+    body_rotation_[i] = r;
     const Vec3& x = bodies_.position[i];
     for (int k = bodies_.first_sphere[i]; k < bodies_.first_sphere[i + 1]; ++k)
       spheres_.position[k] = x + r * spheres_.offset[k];
@@ -358,7 +372,7 @@ void Simulation::update_walls() {
 void Simulation::step() {
   if (!prepared_) prepare();
   const double dt = dt_info_.dt;
-  kick(0.5 * dt);
+  kick(0.5 * dt, false);  // the bodies may have been changed since the last step
   drift(dt);
   time_ += dt;
   ++step_;
@@ -368,7 +382,7 @@ void Simulation::step() {
   compute_particle_forces();
   compute_wall_forces();
   gather_forces();
-  kick(0.5 * dt);
+  kick(0.5 * dt, true);  // body_rotation_ is this step's, from update_sphere_positions
 }
 
 void Simulation::run_until(double t_end) {
@@ -895,7 +909,8 @@ void Simulation::compute_particle_forces() {
   const std::size_t nb = bodies_.size();
   omega_.resize(nb);
 #pragma omp parallel for schedule(static) if (nb >= kParallelMin)
-  for (std::size_t i = 0; i < nb; ++i) omega_[i] = angular_velocity(i);
+  for (std::size_t i = 0; i < nb; ++i)
+    omega_[i] = body_rotation_[i] * bodies_.inv_inertia[i].cwiseProduct(bodies_.angular_momentum_body[i]);
 
   // Two passes in one parallel region. Geometry: every group's candidates, the touching ones
   // kept in the thread's own list. Then the new active list's layout (a prefix sum over the
