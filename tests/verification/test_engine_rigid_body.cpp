@@ -121,6 +121,34 @@ TEST(FreeRotation, EngineStepOfAFreeBodyIsTheFreeRotorStep) {
   EXPECT_EQ(t.sim->bodies().position[s], Vec3::Zero());
 }
 
+// A body with three equal moments (a sphere) takes the one-factor exact step: its body-frame
+// angular velocity is constant, so after time t it has turned by |w| t about that axis, to
+// round-off, and pi has not changed at all. Compared with the closed form over 2e4 engine steps
+// (40 rad of rotation); the splitting would also pass the pi check only to ~1e-9.
+TEST(FreeRotation, EngineStepOfASphereIsTheExactRotationAboutItsSpinAxis) {
+  SimulationSettings s;
+  s.gravity = Vec3::Zero();
+  s.time_step = kDt;
+  Simulation sim(s);
+  const int mat = add_material(sim, "m", 1000, 1e7, 0.3);
+  sim.materials().set_pair(mat, mat, coefficients(0.5, 0.5));
+  const BodyTemplate t = make_sphere_template("ball", 0.01, 1000, mat);
+  const int ti = sim.add_template(t);
+  const Vec3 omega(30.0, -20.0, 15.0);
+  const Quat q0(Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()));
+  const std::int64_t id = sim.add_body(ti, Vec3::Zero(), q0, Vec3::Zero(), omega);
+  sim.prepare();
+  const std::size_t slot = sim.slot_of(id);
+  const Vec3 pi0 = sim.bodies().angular_momentum_body[slot];
+  const int n = 20000;
+  for (int i = 0; i < n; ++i) sim.step();
+  const Vec3 w_world = omega;  // world frame; the spin axis is fixed in the world too
+  const Quat exact = Quat(Eigen::AngleAxisd(w_world.norm() * n * kDt, w_world.normalized())) * q0;
+  EXPECT_LT(sim.bodies().orientation[slot].angularDistance(exact), 1e-10);
+  EXPECT_EQ(sim.bodies().angular_momentum_body[slot], pi0);
+  EXPECT_LT((sim.angular_velocity(slot) - w_world).norm(), 1e-12 * w_world.norm());
+}
+
 TEST(FreeRotation, IntermediateAxisIsUnstable) {
   // 20000 steps = 4 s = 40 rad; the perturbation grows as exp(0.58 w t): a flip after ~20 rad.
   Top t = make_top(Vec3(1e-4, 10.0, 1e-4));
