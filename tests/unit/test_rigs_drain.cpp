@@ -9,12 +9,22 @@
 using namespace soydem;
 using namespace soydem::rigs;
 
-TEST(RigsDrain, SeedsFallingToTheSinkDoNotKeepTheDrainGoing) {
+namespace {
+
+// Quick scale, one thread, no files: these tests only look at how the run ends.
+RigCommon quiet_quick() {
   RigCommon c;
   c.quick = true;
   c.threads = 1;
   c.vtk = false;
   c.pictures = false;
+  return c;
+}
+
+}  // namespace
+
+TEST(RigsDrain, SeedsFallingToTheSinkDoNotKeepTheDrainGoing) {
+  const RigCommon c = quiet_quick();
   RigParams p = piling_params(c.variety, true);
   p.set_value("particles", 12);     // one layer on the floor
   p.set_value("slot-length", 0.06);  // about half of them stand on the plugboard
@@ -31,11 +41,7 @@ TEST(RigsDrain, SeedsFallingToTheSinkDoNotKeepTheDrainGoing) {
 }
 
 TEST(RigsDrain, BedAboveTheBoxHeightIsAnErrorAtTheOpening) {
-  RigCommon c;
-  c.quick = true;
-  c.threads = 1;
-  c.vtk = false;
-  c.pictures = false;
+  const RigCommon c = quiet_quick();
   RigParams p = piling_params(c.variety, true);
   p.set_value("particles", 40);     // a bed one to two seeds deep (about 10 mm)
   p.set_value("box-height", 0.006);  // lower than one seed lying flat: the walls are extended for the fill
