@@ -146,8 +146,9 @@ ProcedureOutcome run_procedure(Scenario& sc, const RigCommon& c, const WorkDir& 
   RunOptions ro;
   ro.out_dir = dir.path();
   ro.quiet = c.quiet;
-  // Each blow-up check also copies the whole state (kept for last_good_state.ckpt): every
-  // 100 steps that copy took about a quarter of a dense piling run's CPU time (profiled).
+  // Each blow-up check also keeps a copy of the state (for last_good_state.ckpt). Before the
+  // Runner reused its buffer that copy took a quarter of a dense piling run at 100-step checks;
+  // now about 0.3 % (docs/running.md), so the Runner's default would do: not re-measured here.
   ro.blowup_check_every = kBlowupCheckEvery;
   Runner runner(sc, ro);
 
