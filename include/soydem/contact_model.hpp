@@ -57,6 +57,7 @@ struct PairParameters {
   double e_star = 0;   // effective Young's modulus E*
   double g_star = 0;   // effective shear modulus G*
   double beta = 0;     // ln e / sqrt(ln^2 e + pi^2)  (negative)
+  double tangential_damping_ratio = 0;  // sqrt(4 G* / E*) = sqrt(St / Sn) of Hertz-Mindlin
   double friction = 0, rolling_friction = 0, restitution = 1;
   double kn = 0, kt = 0, eta_n = 0, eta_t = 0;  // linear law
   double rolling_damping = 0;

@@ -185,6 +185,7 @@ class Simulation {
   std::vector<Vec3> group_force_, group_torque_a_, group_torque_b_;  // group totals on a (b: -force)
   std::vector<int> body_group_start_, body_group_list_;  // CSR: groups of each body (2g: as a, 2g+1: as b)
   std::vector<Vec3> omega_;                 // world angular velocity of each body, this step
+  std::vector<Vec3> spin_axis_;             // omega_ / |omega_| (zero when not rotating)
   std::vector<Mat3> body_rotation_;         // orientation matrices, from update_sphere_positions
   std::vector<WallContactState> wcontacts_, wcontacts_next_;
   std::vector<std::vector<WallContactState>> wall_chunks_;  // per-thread wall queries, in candidate order

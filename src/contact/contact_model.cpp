@@ -43,6 +43,7 @@ PairParameters derive_pair_parameters(const Material& a, const Material& b, cons
   };
   p.e_star = 1.0 / (inv_e(a) + inv_e(b));
   p.g_star = 1.0 / (inv_g(a) + inv_g(b));
+  p.tangential_damping_ratio = std::sqrt(4.0 * p.g_star / p.e_star);
   const double ln_e = std::log(c.restitution);
   p.beta = ln_e / std::sqrt(ln_e * ln_e + kPi * kPi);
   p.friction = c.friction;

@@ -26,10 +26,12 @@ struct HertzMindlin {
     const double vn = k.v_rel.dot(k.normal);
     const Vec3 vt = k.v_rel - vn * k.normal;
     const double fn_elastic = (2.0 / 3.0) * s.normal * k.overlap;  // = 4/3 E* sqrt(R*) d^1.5
-    const double c_n = -kDampingFactor * p.beta * std::sqrt(s.normal * k.m_eff) * damping_scale_n;
+    // sqrt(St m*) = sqrt(Sn m*) sqrt(St/Sn), and St/Sn = 4 G*/E* is the pair's constant.
+    const double c_base = -kDampingFactor * p.beta * std::sqrt(s.normal * k.m_eff);
+    const double c_n = c_base * damping_scale_n;
     double fn = fn_elastic - c_n * vn;
     if (!attractive) fn = std::max(fn, 0.0);
-    const double c_t = -kDampingFactor * p.beta * std::sqrt(s.tangential * k.m_eff) * damping_scale_t;
+    const double c_t = c_base * p.tangential_damping_ratio * damping_scale_t;
     const Vec3 ft =
         tangential_force_with_history(h.tangential, k.normal, vt, k.dt, s.tangential, c_t, p.friction, fn);
     return {fn * k.normal + ft, fn, s.normal};

@@ -5,6 +5,7 @@
 #include "soydem/types.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace soydem::contact {
 
@@ -33,24 +34,26 @@ struct NormalTangentialForce {
 
 // Tangential spring bookkeeping shared by the laws: rotate the stored displacement into the
 // current tangent plane (keeping its length), add this step's slip, apply Coulomb's limit.
-inline Vec3 tangential_force_with_history(Vec3& xi, const Vec3& n, const Vec3& vt, double dt,
-                                          double k_t, double c_t, double mu, double fn) {
-  const double len = xi.norm();
-  if (len > 0) {
+// Inlined by force: it is the hottest call of the step and GCC otherwise keeps it out of line.
+[[gnu::always_inline]] inline Vec3 tangential_force_with_history(Vec3& xi, const Vec3& n, const Vec3& vt,
+                                                                 double dt, double k_t, double c_t, double mu,
+                                                                 double fn) {
+  const double len2_before = xi.squaredNorm();
+  if (len2_before > 0) {
     xi -= xi.dot(n) * n;
-    const double len2 = xi.norm();
-    if (len2 > 0) xi *= len / len2;
+    const double len2_after = xi.squaredNorm();
+    if (len2_after > 0) xi *= std::sqrt(len2_before / len2_after);  // one root keeps the length
   }
   xi += vt * dt;
   Vec3 ft = -k_t * xi - c_t * vt;
   const double limit = mu * std::max(fn, 0.0);
-  const double ft_len = ft.norm();
-  if (ft_len > limit) {
+  const double ft_len2 = ft.squaredNorm();
+  if (ft_len2 > limit * limit) {
     // Sliding: the force is the Coulomb limit and the spring alone is set to carry it.
     // (Rescaling so that spring + damping give the limit, as some codes do, makes the
     // spring point along the slip when the damping term exceeds the limit at first touch,
     // and friction then reverses for a while: Chung & Ooi test 6 catches that.)
-    ft *= (ft_len > 0 ? limit / ft_len : 0.0);
+    ft *= limit / std::sqrt(ft_len2);
     xi = k_t > 0 ? Vec3(-ft / k_t) : Vec3::Zero();
   }
   return ft;

@@ -10,17 +10,11 @@ namespace soydem::contact {
 
 struct RollingConstantTorque {
   static constexpr bool has_history = false;
-  // Below this angular speed a body is taken as not rotating (avoids dividing by ~0).
-  static constexpr double kOmegaEpsilon = 1e-12;
+  static constexpr bool needs_rolling_inertia = false;
 
   static RollingTorque evaluate(const PairParameters& p, const RollingInput& in, ContactHistory&) {
-    RollingTorque t;
     const double m = p.rolling_friction * std::max(in.fn, 0.0);
-    const double wa = in.omega_a.norm();
-    if (wa > kOmegaEpsilon) t.on_a = -(m * in.lever_a / wa) * in.omega_a;
-    const double wb = in.omega_b.norm();
-    if (wb > kOmegaEpsilon) t.on_b = -(m * in.lever_b / wb) * in.omega_b;
-    return t;
+    return {-(m * in.lever_a) * in.spin_axis_a, -(m * in.lever_b) * in.spin_axis_b};
   }
 };
 

@@ -14,6 +14,7 @@ namespace soydem::contact {
 
 struct RollingEpsd {
   static constexpr bool has_history = true;
+  static constexpr bool needs_rolling_inertia = true;
 
   static RollingTorque evaluate(const PairParameters& p, const RollingInput& in, ContactHistory& h) {
     const Vec3& n = in.normal;

@@ -779,28 +779,29 @@ struct SubContact {
 template <class LawT, class Rolling>
 struct ForceKernel {
   using Law = LawT;
+  static constexpr bool needs_rolling_inertia = Rolling::needs_rolling_inertia;
   static contact::Stiffness stiffness(const PairParameters& pp, const contact::Kinematics& k) {
     return Law::stiffness(pp, k);
   }
   // Evaluates one group of simultaneous sub-contacts (one body pair, or one body and one
-  // wall group). `sub` holds the touching ones; results go to the callbacks.
+  // wall group): the n touching ones in `sub`, their histories in `hist`; results go to `emit`.
   template <class Emit>
-  static void group(const PairParameters& pp, std::vector<SubContact>& sub, std::vector<ContactHistory*>& hist,
+  static void group(const PairParameters& pp, const SubContact* sub, ContactHistory* const* hist, std::size_t n,
                     const ContactModelChoice& choice, const Vec3& omega_a, const Vec3& omega_b,
-                    double inertia_rolling, Emit&& emit) {
+                    const Vec3& spin_axis_a, const Vec3& spin_axis_b, double inertia_rolling, Emit&& emit) {
     double sn = 1, st = 1;
-    if (choice.multi_contact == MultiContact::Restitution && sub.size() > 1) {
+    if (choice.multi_contact == MultiContact::Restitution && n > 1) {
       double sum_n = 0, sum_sqrt_n = 0, sum_t = 0, sum_sqrt_t = 0;
-      for (auto& s : sub) {
-        sum_n += s.stiff.normal;
-        sum_sqrt_n += std::sqrt(s.stiff.normal);
-        sum_t += s.stiff.tangential;
-        sum_sqrt_t += std::sqrt(s.stiff.tangential);
+      for (std::size_t q = 0; q < n; ++q) {
+        sum_n += sub[q].stiff.normal;
+        sum_sqrt_n += std::sqrt(sub[q].stiff.normal);
+        sum_t += sub[q].stiff.tangential;
+        sum_sqrt_t += std::sqrt(sub[q].stiff.tangential);
       }
       sn = restitution_scale(sum_n, sum_sqrt_n);
       st = restitution_scale(sum_t, sum_sqrt_t);
     }
-    for (std::size_t q = 0; q < sub.size(); ++q) {
+    for (std::size_t q = 0; q < n; ++q) {
       const SubContact& s = sub[q];
       const contact::NormalTangentialForce f =
           Law::evaluate(pp, s.kin, s.stiff, sn, st, choice.attractive_normal_force, *hist[q]);
@@ -809,6 +810,8 @@ struct ForceKernel {
       ri.normal = s.kin.normal;
       ri.omega_a = omega_a;
       ri.omega_b = omega_b;
+      ri.spin_axis_a = spin_axis_a;
+      ri.spin_axis_b = spin_axis_b;
       ri.lever_a = s.lever_a;
       ri.lever_b = s.lever_b;
       ri.r_eff = s.kin.r_eff;
@@ -898,19 +901,22 @@ bool Simulation::contact_geometry(int group, int c, double& overlap, Vec3& norma
   return true;
 }
 
-// A touching sub-contact found by the geometry pass, waiting for its law evaluation.
-struct TouchingSubContact {
+// Where a touching sub-contact found by the geometry pass belongs (its SubContact is kept in
+// a parallel array, so that a group's sub-contacts reach the law without another copy).
+struct TouchingAt {
   int group, candidate;
-  SubContact sub;
 };
 
 void Simulation::compute_particle_forces() {
   // Angular velocities once per step, for this and compute_wall_forces (called after it).
   const std::size_t nb = bodies_.size();
   omega_.resize(nb);
+  spin_axis_.resize(nb);
 #pragma omp parallel for schedule(static) if (nb >= kParallelMin)
-  for (std::size_t i = 0; i < nb; ++i)
+  for (std::size_t i = 0; i < nb; ++i) {
     omega_[i] = body_rotation_[i] * bodies_.inv_inertia[i].cwiseProduct(bodies_.angular_momentum_body[i]);
+    spin_axis_[i] = contact::spin_axis(omega_[i]);
+  }
 
   // Two passes in one parallel region. Geometry: every group's candidates, the touching ones
   // kept in the thread's own list. Then the new active list's layout (a prefix sum over the
@@ -927,7 +933,9 @@ void Simulation::compute_particle_forces() {
     using Kernel = decltype(kernel);
 #pragma omp parallel if (ngroups >= 256)
     {
-      static thread_local std::vector<TouchingSubContact> found;
+      static thread_local std::vector<TouchingAt> found_at;
+      static thread_local std::vector<SubContact> found;
+      found_at.clear();
       found.clear();
 #pragma omp for schedule(dynamic, 64)
       for (int g = 0; g < ngroups; ++g) {
@@ -951,7 +959,8 @@ void Simulation::compute_particle_forces() {
           s.kin.dt = dt;
           s.lever_a = (s.point - xa).norm();
           s.lever_b = (s.point - xb).norm();
-          found.push_back({g, c, s});
+          found_at.push_back({g, c});
+          found.push_back(s);
           ++count;
         };
         if (group_spheres_[g]) {
@@ -984,23 +993,21 @@ void Simulation::compute_particle_forces() {
         for (int g = 0; g < ngroups; ++g) new_start[g + 1] = new_start[g] + group_count_[g];
         pcontacts_next_.resize(new_start[ngroups]);
       }  // implicit barrier: the layout is known to all
-      std::vector<SubContact> sub;
       std::vector<ContactHistory*> hist;
       for (std::size_t q0 = 0; q0 < found.size();) {
-        const int g = found[q0].group;
+        const int g = found_at[q0].group;
         std::size_t q1 = q0;
-        while (q1 < found.size() && found[q1].group == g) ++q1;
+        while (q1 < found.size() && found_at[q1].group == g) ++q1;
         const int a = group_body_a_[g], b = group_body_b_[g];
         const Vec3& xa = bodies_.position[a];
         const Vec3& xb = bodies_.position[b];
         const double ma = bodies_.mass[a], mb = bodies_.mass[b];
         const double m_eff = ma * mb / (ma + mb);
-        sub.clear();
         hist.clear();
         int old = group_active_start_[g];
         const int old_end = group_active_start_[g + 1];
         for (std::size_t q = q0; q < q1; ++q) {
-          const int c = found[q].candidate;
+          const int c = found_at[q].candidate;
           ParticleContact& pc = pcontacts_next_[new_start[g] + static_cast<int>(q - q0)];
           pc.sphere_a = cand_sphere_a_[c];
           pc.sphere_b = cand_sphere_b_[c];
@@ -1011,21 +1018,26 @@ void Simulation::compute_particle_forces() {
           pc.touching = true;
           while (old < old_end && pcontacts_[old].key < pc.key) ++old;
           pc.history = old < old_end && pcontacts_[old].key == pc.key ? pcontacts_[old].history : ContactHistory{};
-          pc.overlap = found[q].sub.kin.overlap;
-          pc.point = found[q].sub.point;
-          sub.push_back(found[q].sub);
-          sub.back().kin.m_eff = m_eff;
+          pc.overlap = found[q].kin.overlap;
+          pc.point = found[q].point;
+          found[q].kin.m_eff = m_eff;
           hist.push_back(&pc.history);
         }
         const int mat_a = templates_[bodies_.template_index[a]].material;
         const int mat_b = templates_[bodies_.template_index[b]].material;
         const PairParameters& pp = pair_params_[mat_a * nm + mat_b];
-        for (auto& s : sub) s.stiff = Kernel::stiffness(pp, s.kin);
-        const double ia = mean_inertia(bodies_.inv_inertia[a]) + ma * sub[0].lever_a * sub[0].lever_a;
-        const double ib = mean_inertia(bodies_.inv_inertia[b]) + mb * sub[0].lever_b * sub[0].lever_b;
-        const double i_roll = ia * ib / (ia + ib);
+        SubContact* sub = found.data() + q0;
+        const std::size_t n_sub = q1 - q0;
+        for (std::size_t q = 0; q < n_sub; ++q) sub[q].stiff = Kernel::stiffness(pp, sub[q].kin);
+        double i_roll = 0;
+        if constexpr (Kernel::needs_rolling_inertia) {
+          const double ia = mean_inertia(bodies_.inv_inertia[a]) + ma * sub[0].lever_a * sub[0].lever_a;
+          const double ib = mean_inertia(bodies_.inv_inertia[b]) + mb * sub[0].lever_b * sub[0].lever_b;
+          i_roll = ia * ib / (ia + ib);
+        }
         Vec3 f_sum = Vec3::Zero(), ta_sum = Vec3::Zero(), tb_sum = Vec3::Zero();
-        Kernel::group(pp, sub, hist, settings_.contact, omega_[a], omega_[b], i_roll,
+        Kernel::group(pp, sub, hist.data(), n_sub, settings_.contact, omega_[a], omega_[b], spin_axis_[a],
+                      spin_axis_[b], i_roll,
                       [&](std::size_t q, const Vec3& f, const contact::RollingTorque& rt) {
                         pcontacts_next_[new_start[g] + static_cast<int>(q)].force = f;
                         f_sum += f;
@@ -1141,8 +1153,11 @@ void Simulation::compute_wall_forces() {
         }
         const PairParameters& pp = pair_params_[templates_[bodies_.template_index[a]].material * nm + w.material];
         for (auto& s : sub) s.stiff = Kernel::stiffness(pp, s.kin);
-        const double i_roll = mean_inertia(bodies_.inv_inertia[a]) + bodies_.mass[a] * sub[0].lever_a * sub[0].lever_a;
-        Kernel::group(pp, sub, hist, settings_.contact, wa, tw.angular, i_roll,
+        double i_roll = 0;
+        if constexpr (Kernel::needs_rolling_inertia)
+          i_roll = mean_inertia(bodies_.inv_inertia[a]) + bodies_.mass[a] * sub[0].lever_a * sub[0].lever_a;
+        Kernel::group(pp, sub.data(), hist.data(), sub.size(), settings_.contact, wa, tw.angular, spin_axis_[a],
+                      contact::spin_axis(tw.angular), i_roll,
                       [&](std::size_t q, const Vec3& f, const contact::RollingTorque& rt) {
                         WallContactState& st = wcontacts_[c0 + q];
                         st.force = f;

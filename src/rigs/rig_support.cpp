@@ -146,10 +146,8 @@ ProcedureOutcome run_procedure(Scenario& sc, const RigCommon& c, const WorkDir& 
   RunOptions ro;
   ro.out_dir = dir.path();
   ro.quiet = c.quiet;
-  // Each blow-up check also keeps a copy of the state (for last_good_state.ckpt). Before the
-  // Runner reused its buffer that copy took a quarter of a dense piling run at 100-step checks;
-  // now about 0.3 % (docs/running.md), so the Runner's default would do: not re-measured here.
-  ro.blowup_check_every = kBlowupCheckEvery;
+  // The Runner's default blow-up check (every 100 steps) with its copy of the state for
+  // last_good_state.ckpt: the copy reuses one buffer and costs about 0.3 % of a run.
   Runner runner(sc, ro);
 
   ProcedureOutcome out;

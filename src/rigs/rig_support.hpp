@@ -54,9 +54,6 @@ class WorkDir {
   bool temporary_ = false;
 };
 
-// Steps between the Runner's blow-up checks in rig runs (its default is 100).
-constexpr int kBlowupCheckEvery = 1000;
-
 struct Procedure {
   std::string plug_group;            // wall group name of the plugboard
   Vec3 plug_velocity{Vec3::Zero()};  // world

@@ -23,6 +23,9 @@ TEST(RigsScreening, AperturesMuchLargerThanTheLengthPassNearlyAll) {
   p.set_value("run-time", 1.0);
   const ScreeningResult r = run_screening(c, p);
   EXPECT_EQ(total(r), r.particles);
-  EXPECT_GE(r.passing_percent, 90.0);
+  // A few seeds slide over the rims between the holes and off the deck's end. Which ones is
+  // chaotic: seeds 1-4, before and after a change that only reordered round-off, gave
+  // 86.7-96.7 % (26-29 of 30), so "nearly all" is taken as at least 80 %; broken holes give 0 %.
+  EXPECT_GE(r.passing_percent, 80.0);
   EXPECT_EQ(r.ended_by, "all seeds left the deck");
 }
