@@ -61,6 +61,31 @@ double min_contact_mass(const BodyTemplate& t) {
 // a small loop (and far more when the cores are shared).
 constexpr std::size_t kParallelMin = 2048;
 
+// Runs `body` in an OpenMP parallel region when that is worth it and more than one thread may
+// run, otherwise outside any region. Even a region of one thread (`if` false, or one thread
+// set) ends in a libgomp barrier whose wake-up is a futex system call: about ten per step,
+// 10 % of a small rig run on this kind of virtual machine. Worksharing constructs (`omp for`,
+// `omp single`) inside `body` bind to no team then and run the whole range at no cost.
+template <class Body>
+void maybe_parallel(bool worth_it, Body&& body) {
+  if (worth_it && omp_get_max_threads() > 1) {
+#pragma omp parallel
+    body();
+  } else {
+    body();
+  }
+}
+
+// for i in [0, n): f(i), split statically over the threads (the partition of
+// `omp parallel for schedule(static)`), serially below `min_items` or with one thread.
+template <class F>
+void parallel_for(std::size_t n, std::size_t min_items, F&& f) {
+  maybe_parallel(n >= min_items, [&] {
+#pragma omp for schedule(static) nowait
+    for (std::size_t i = 0; i < n; ++i) f(i);
+  });
+}
+
 // Contact key: body slots (24 bits each) and local sphere indices (8 bits each).
 constexpr int kBodyBits = 24;
 constexpr std::uint64_t kMaxBodies = (1ull << kBodyBits) - 1;
@@ -325,44 +350,40 @@ void Simulation::prepare() {
 void Simulation::kick(double h, bool rotation_current) {
   const std::size_t n = bodies_.size();
   if (rotation_current) {
-#pragma omp parallel for schedule(static) if (n >= kParallelMin)
-    for (std::size_t i = 0; i < n; ++i) {
+    parallel_for(n, kParallelMin, [&](std::size_t i) {
       bodies_.velocity[i] += (h / bodies_.mass[i]) * bodies_.force[i];
       bodies_.angular_momentum_body[i] += h * (body_rotation_[i].transpose() * bodies_.torque[i]);
-    }
+    });
     return;
   }
-#pragma omp parallel for schedule(static) if (n >= kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
+  parallel_for(n, kParallelMin, [&](std::size_t i) {
     bodies_.velocity[i] += (h / bodies_.mass[i]) * bodies_.force[i];
     bodies_.angular_momentum_body[i] += h * (bodies_.orientation[i].conjugate() * bodies_.torque[i]);
-  }
+  });
 }
 
 void Simulation::drift(double dt) {
   const std::size_t n = bodies_.size();
-#pragma omp parallel for schedule(static) if (n >= kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
+  parallel_for(n, kParallelMin, [&](std::size_t i) {
     bodies_.position[i] += dt * bodies_.velocity[i];
     const Vec3& inv_i = bodies_.inv_inertia[i];
     if (inv_i.x() == inv_i.y() && inv_i.y() == inv_i.z())
       engine::free_rotation_isotropic(dt, inv_i.x(), bodies_.angular_momentum_body[i], bodies_.orientation[i]);
     else
       engine::free_rotation(dt, inv_i, bodies_.angular_momentum_body[i], bodies_.orientation[i]);
-  }
+  });
 }
 
 void Simulation::update_sphere_positions() {
   const std::size_t n = bodies_.size();
   body_rotation_.resize(n);
-#pragma omp parallel for schedule(static) if (n >= kParallelMin)
-  for (std::size_t i = 0; i < n; ++i) {
+  parallel_for(n, kParallelMin, [&](std::size_t i) {
     const Mat3 r = bodies_.orientation[i].toRotationMatrix();
     body_rotation_[i] = r;
     const Vec3& x = bodies_.position[i];
     for (int k = bodies_.first_sphere[i]; k < bodies_.first_sphere[i + 1]; ++k)
       spheres_.position[k] = x + r * spheres_.offset[k];
-  }
+  });
 }
 
 void Simulation::update_walls() {
@@ -398,16 +419,15 @@ bool Simulation::update_motion_bounds() {
   const std::size_t ns = spheres_.size(), nb = bodies_.size();
   if (ref_sphere_pos_.size() != ns) return true;
   body_moved_.resize(nb);
-  double max_d2 = 0;
-#pragma omp parallel for reduction(max : max_d2) schedule(static) if (nb >= kParallelMin)
-  for (std::size_t i = 0; i < nb; ++i) {
+  parallel_for(nb, kParallelMin, [&](std::size_t i) {
     double d2 = 0;
     for (int k = bodies_.first_sphere[i]; k < bodies_.first_sphere[i + 1]; ++k)
       d2 = std::max(d2, (spheres_.position[k] - ref_sphere_pos_[k]).squaredNorm());
     body_moved_[i] = std::sqrt(d2);
-    max_d2 = std::max(max_d2, d2);
-  }
-  const double max_sphere = std::sqrt(max_d2);
+  });
+  // The largest of the roots is the root of the largest square (sqrt is monotonic).
+  double max_sphere = 0;
+  for (double m : body_moved_) max_sphere = std::max(max_sphere, m);
   // Walls: how far any point of a moving group may have travelled since the rebuild.
   double max_wall = 0;
   wall_moved_.assign(walls_.size(), 0.0);
@@ -559,8 +579,7 @@ void Simulation::rebuild_neighbours() {
     }
     // Per body: the candidate sphere pairs with bodies of higher slot, in key order.
     std::vector<std::vector<Candidate>> per_body(nb);
-#pragma omp parallel if (nb >= kParallelMin / 8)
-    {
+    maybe_parallel(nb >= kParallelMin / 8, [&] {
       std::vector<Candidate> local;
 #pragma omp for schedule(dynamic, 32)
       for (std::size_t i = 0; i < nb; ++i) {
@@ -598,7 +617,7 @@ void Simulation::rebuild_neighbours() {
         std::sort(local.begin(), local.end(), [](const auto& x, const auto& y) { return x.key < y.key; });
         per_body[i] = local;
       }
-    }
+    });
     std::size_t total = 0;
     for (const auto& v : per_body) total += v.size();
     new_key.reserve(total);
@@ -647,8 +666,7 @@ void Simulation::rebuild_neighbours() {
     std::vector<std::vector<std::array<int, 3>>> chunks(nthreads);
     std::vector<std::vector<double>> gap_chunks(nthreads);
     int used_chunks = 1;
-#pragma omp parallel num_threads(nthreads) if (nthreads > 1)
-    {
+    maybe_parallel(nthreads > 1, [&] {
       const int t = omp_get_thread_num(), nt = omp_get_num_threads();
       std::vector<WallContact> tmp;
       auto& out = chunks[t];
@@ -683,7 +701,7 @@ void Simulation::rebuild_neighbours() {
         }
       }
       if (t == 0) used_chunks = nt;
-    }
+    });
     wall_candidates_.clear();
     wall_cand_gap_.clear();
     for (int t = 0; t < used_chunks; ++t) {
@@ -912,11 +930,10 @@ void Simulation::compute_particle_forces() {
   const std::size_t nb = bodies_.size();
   omega_.resize(nb);
   spin_axis_.resize(nb);
-#pragma omp parallel for schedule(static) if (nb >= kParallelMin)
-  for (std::size_t i = 0; i < nb; ++i) {
+  parallel_for(nb, kParallelMin, [&](std::size_t i) {
     omega_[i] = body_rotation_[i] * bodies_.inv_inertia[i].cwiseProduct(bodies_.angular_momentum_body[i]);
     spin_axis_[i] = contact::spin_axis(omega_[i]);
-  }
+  });
 
   // Two passes in one parallel region. Geometry: every group's candidates, the touching ones
   // kept in the thread's own list. Then the new active list's layout (a prefix sum over the
@@ -931,8 +948,7 @@ void Simulation::compute_particle_forces() {
   std::vector<int> new_start(ngroups + 1, 0);
   dispatch_laws(settings_.contact, [&](auto kernel) {
     using Kernel = decltype(kernel);
-#pragma omp parallel if (ngroups >= 256)
-    {
+    maybe_parallel(ngroups >= 256, [&] {
       static thread_local std::vector<TouchingAt> found_at;
       static thread_local std::vector<SubContact> found;
       found_at.clear();
@@ -1049,7 +1065,7 @@ void Simulation::compute_particle_forces() {
         group_torque_b_[g] = tb_sum;
         q0 = q1;
       }
-    }
+    });
   });
   std::swap(pcontacts_, pcontacts_next_);
   group_active_start_ = std::move(new_start);
@@ -1063,8 +1079,7 @@ void Simulation::compute_wall_forces() {
   const int nthreads = ncand >= 512 ? std::max(1, omp_get_max_threads()) : 1;
   if (static_cast<int>(wall_chunks_.size()) < nthreads) wall_chunks_.resize(nthreads);
   int used_chunks = 1;
-#pragma omp parallel num_threads(nthreads) if (nthreads > 1)
-  {
+  maybe_parallel(nthreads > 1, [&] {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
     std::vector<WallContactState>& out = wall_chunks_[t];
     out.clear();
@@ -1097,7 +1112,7 @@ void Simulation::compute_wall_forces() {
       }
     }
     if (t == 0) used_chunks = nt;  // OpenMP may give fewer threads than asked for
-  }
+  });
   wcontacts_next_.clear();
   for (int t = 0; t < used_chunks; ++t)
     wcontacts_next_.insert(wcontacts_next_.end(), wall_chunks_[t].begin(), wall_chunks_[t].end());
@@ -1113,8 +1128,7 @@ void Simulation::compute_wall_forces() {
   const int ngroups = static_cast<int>(wall_group_start_.size()) - 1;
   dispatch_laws(settings_.contact, [&](auto kernel) {
     using Kernel = decltype(kernel);
-#pragma omp parallel if (ngroups >= 256)
-    {
+    maybe_parallel(ngroups >= 256, [&] {
       std::vector<SubContact> sub;
       std::vector<ContactHistory*> hist;
 #pragma omp for schedule(dynamic, 16)
@@ -1164,7 +1178,7 @@ void Simulation::compute_wall_forces() {
                         st.torque = (sub[q].point - xa).cross(f) + rt.on_a;
                       });
       }
-    }
+    });
   });
   // Totals on each wall group (reaction), in contact order.
   for (auto& w : walls_) {
@@ -1185,8 +1199,7 @@ void Simulation::gather_forces() {
   wall_body_start_.assign(nb + 1, 0);
   for (const auto& st : wcontacts_) ++wall_body_start_[st.body + 1];
   for (std::size_t i = 0; i < nb; ++i) wall_body_start_[i + 1] += wall_body_start_[i];
-#pragma omp parallel for schedule(static) if (nb >= kParallelMin)
-  for (std::size_t i = 0; i < nb; ++i) {
+  parallel_for(nb, kParallelMin, [&](std::size_t i) {
     Vec3 f = bodies_.mass[i] * g;
     Vec3 t = Vec3::Zero();
     for (int q = body_group_start_[i]; q < body_group_start_[i + 1]; ++q) {
@@ -1207,7 +1220,7 @@ void Simulation::gather_forces() {
     }
     bodies_.force[i] = f;
     bodies_.torque[i] = t;
-  }
+  });
 }
 
 // ---------------------------------------------------------------------------------------
