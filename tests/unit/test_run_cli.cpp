@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgcodecs.hpp>
 
+#include <chrono>
 #include <regex>
 
 using namespace soydem;
@@ -87,30 +88,41 @@ TEST(RunCli, SnapshotsAtChosenTimesViewsAndColours) {
 
 TEST(RunCli, InterruptThenResumeGivesTheUninterruptedResult) {
   const fs::path dir = runtest::temp_dir("cli_resume");
-  // Long enough in wall time to be interrupted in the middle.
-  const double duration = 0.4;
-  runtest::write_text(dir / "pile.yaml", runtest::pile_scenario(duration, "  trajectories: 0.02\n  vtk: 0.1\n"));
+  // Long enough in wall time to be interrupted in the middle: the simulated duration doubles
+  // until the straight run takes at least 0.8 s on this machine (a fixed duration finished
+  // before a fixed delay once the engine got faster, and the test could only skip).
+  double duration = 0.4;
   const std::string cfg = (dir / "pile.yaml").string();
-  const auto straight =
-      runtest::run_command(fmt::format("'{}' run '{}' --out '{}' --quiet", kBin, cfg, (dir / "straight").string()),
-                           dir / "log_straight.txt");
-  ASSERT_EQ(straight.status, 0) << straight.output;
+  runtest::CommandResult straight;
+  double straight_s = 0;
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    runtest::write_text(dir / "pile.yaml", runtest::pile_scenario(duration, "  trajectories: 0.02\n  vtk: 0.1\n"));
+    fs::remove_all(dir / "straight");
+    const auto t0 = std::chrono::steady_clock::now();
+    straight = runtest::run_command(fmt::format("'{}' run '{}' --out '{}' --quiet", kBin, cfg, (dir / "straight").string()),
+                                    dir / "log_straight.txt");
+    straight_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    ASSERT_EQ(straight.status, 0) << straight.output;
+    if (straight_s >= 0.8) break;
+    duration *= 2;
+  }
 
-  // SIGINT after a delay; retry with a later signal if it came before the run loop started.
+  // SIGINT half-way through the straight run's time; earlier if the run finished first, later
+  // if the signal came before the run loop started.
   runtest::CommandResult stopped;
   bool interrupted = false;
-  for (double delay : {0.3, 0.6, 1.2}) {
+  for (double fraction : {0.5, 0.25, 0.75}) {
     fs::remove_all(dir / "resumed");
-    stopped = runtest::run_command(fmt::format("timeout --preserve-status -s INT {} '{}' run '{}' --out '{}' --progress-every 0.05", delay,
-                                               kBin, cfg, (dir / "resumed").string()),
+    stopped = runtest::run_command(fmt::format("timeout --preserve-status -s INT {:.3f} '{}' run '{}' --out '{}' --progress-every 0.05",
+                                               fraction * straight_s, kBin, cfg, (dir / "resumed").string()),
                                    dir / "log_stopped.txt");
     if (stopped.status == 130 && fs::exists(dir / "resumed/checkpoint.bin")) {
       interrupted = true;
       break;
     }
-    if (stopped.status == 0) break;  // finished before the signal: machine too fast
   }
-  if (!interrupted) GTEST_SKIP() << "could not interrupt mid-run (status " << stopped.status << ")";
+  ASSERT_TRUE(interrupted) << "could not interrupt the run mid-way (straight run " << straight_s << " s, last status "
+                           << stopped.status << "): " << stopped.output;
   EXPECT_NE(stopped.output.find("stopped by SIGINT"), std::string::npos) << stopped.output;
   EXPECT_NE(stopped.output.find("soydem run --resume"), std::string::npos) << stopped.output;
 
