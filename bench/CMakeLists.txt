@@ -10,3 +10,10 @@ foreach(src ${bench_srcs})
     target_compile_definitions(${name} PRIVATE SOYDEM_HAVE_BENCHMARK=1)
   endif()
 endforeach()
+
+# The benchmark's argument checks (no timing): a run of no steps would print 0/0 rates.
+if(BUILD_TESTING)
+  add_test(NAME BenchPile.RejectsZeroTimedSteps COMMAND bench_pile --steps 0)
+  set_tests_properties(BenchPile.RejectsZeroTimedSteps PROPERTIES LABELS unit
+                       PASS_REGULAR_EXPRESSION "--steps must be at least 1")
+endif()

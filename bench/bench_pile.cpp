@@ -460,7 +460,8 @@ int main(int argc, char** argv) {
   try {
     if (!(o.length > 0) || !std::isfinite(o.length)) throw Error("--length must be positive");
     if (o.tile < 1) throw Error("--tile must be at least 1");
-    if (o.steps < 0) throw Error("--steps must not be negative");
+    // A timing of no steps is 0/0: say so rather than print NaN rates.
+    if (o.steps < 1 && !o.prepare_only) throw Error("--steps must be at least 1 (the timed steps)");
     if (o.warmup < 0) throw Error("--warmup must not be negative");
     parse_normal_law(o.bed_law(), "--settle-law");
     if (o.scaling) return scaling(o);
