@@ -953,7 +953,11 @@ void Simulation::compute_particle_forces() {
       static thread_local std::vector<SubContact> found;
       found_at.clear();
       found.clear();
-#pragma omp for schedule(dynamic, 64)
+      // Static, not dynamic: each thread then takes the same groups (and so mostly the same
+      // bodies, which are sorted spatially) at every step, and their data stays in its core's
+      // cache. With dynamic chunks half of the group and contact records moved between the cores
+      // every step, and two threads ran no faster than one here (bench/RESULTS.md, 2026-12-14).
+#pragma omp for schedule(static)
       for (int g = 0; g < ngroups; ++g) {
         const int a = group_body_a_[g], b = group_body_b_[g];
         const Vec3& xa = bodies_.position[a];
@@ -1131,7 +1135,7 @@ void Simulation::compute_wall_forces() {
     maybe_parallel(ngroups >= 256, [&] {
       std::vector<SubContact> sub;
       std::vector<ContactHistory*> hist;
-#pragma omp for schedule(dynamic, 16)
+#pragma omp for schedule(static)  // the same wall groups on the same thread every step (see above)
       for (int gi = 0; gi < ngroups; ++gi) {
         const int c0 = wall_group_start_[gi], c1 = wall_group_start_[gi + 1];
         const int a = wcontacts_[c0].body;
