@@ -136,7 +136,8 @@ class Simulation {
 
   Vec3 angular_velocity(std::size_t slot) const;   // world
   Vec3 angular_momentum(std::size_t slot) const;   // world
-  double kinetic_energy() const;
+  double kinetic_energy() const;                    // of all bodies: the sum of the next in slot order
+  double kinetic_energy(std::size_t slot) const;    // translation + rotation of one body
   std::int64_t neighbour_rebuilds() const { return rebuilds_; }
 
   // Velocity of a world point rigidly attached to body `slot`.

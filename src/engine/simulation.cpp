@@ -1254,13 +1254,14 @@ Vec3 Simulation::point_velocity(std::size_t i, const Vec3& p) const {
   return bodies_.velocity[i] + angular_velocity(i).cross(p - bodies_.position[i]);
 }
 
+double Simulation::kinetic_energy(std::size_t i) const {
+  const Vec3& pi = bodies_.angular_momentum_body[i];
+  return 0.5 * bodies_.mass[i] * bodies_.velocity[i].squaredNorm() + 0.5 * pi.dot(bodies_.inv_inertia[i].cwiseProduct(pi));
+}
+
 double Simulation::kinetic_energy() const {
   double e = 0;
-  for (std::size_t i = 0; i < bodies_.size(); ++i) {
-    const Vec3& pi = bodies_.angular_momentum_body[i];
-    e += 0.5 * bodies_.mass[i] * bodies_.velocity[i].squaredNorm() +
-         0.5 * pi.dot(bodies_.inv_inertia[i].cwiseProduct(pi));
-  }
+  for (std::size_t i = 0; i < bodies_.size(); ++i) e += kinetic_energy(i);
   return e;
 }
 

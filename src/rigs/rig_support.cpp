@@ -89,25 +89,14 @@ FillRegion fill_region(double length, double width, double height, double inclin
                           what, count));
 }
 
-bool at_rest(const Simulation& sim, double v_rest) {
-  const BodyArrays& b = sim.bodies();
-  if (b.size() == 0) return true;
-  double mass = 0;
-  for (double mi : b.mass) mass += mi;
-  return sim.kinetic_energy() < 0.5 * mass * v_rest * v_rest;
-}
-
 bool at_rest(const Simulation& sim, double v_rest, const std::function<bool(const Simulation&, std::size_t)>& counts) {
-  if (!counts) return at_rest(sim, v_rest);
-  const BodyArrays& b = sim.bodies();
   double mass = 0, ke = 0;
-  for (std::size_t i = 0; i < b.size(); ++i) {
-    if (!counts(sim, i)) continue;
-    mass += b.mass[i];
-    const Vec3& pi = b.angular_momentum_body[i];
-    ke += 0.5 * b.mass[i] * b.velocity[i].squaredNorm() + 0.5 * pi.dot(b.inv_inertia[i].cwiseProduct(pi));
+  for (std::size_t i = 0; i < sim.bodies().size(); ++i) {
+    if (counts && !counts(sim, i)) continue;
+    mass += sim.bodies().mass[i];
+    ke += sim.kinetic_energy(i);
   }
-  return ke < 0.5 * mass * v_rest * v_rest || mass == 0;
+  return mass == 0 || ke < 0.5 * mass * v_rest * v_rest;
 }
 
 WorkDir::WorkDir(const std::string& requested) {

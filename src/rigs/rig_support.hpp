@@ -36,10 +36,10 @@ struct FillRegion {
 FillRegion fill_region(double length, double width, double height, double incline_deg, std::size_t count, double r,
                        const std::string& what);
 
-// Mean kinetic energy per body below that of the mean body moving at v_rest.
-bool at_rest(const Simulation& sim, double v_rest);
-// The same over the bodies `counts(sim, slot)` selects only (none selected: at rest).
-bool at_rest(const Simulation& sim, double v_rest, const std::function<bool(const Simulation&, std::size_t)>& counts);
+// Mean kinetic energy per body below that of the mean body moving at v_rest, over the bodies
+// `counts(sim, slot)` selects (empty: all; none selected: at rest).
+bool at_rest(const Simulation& sim, double v_rest,
+             const std::function<bool(const Simulation&, std::size_t)>& counts = {});
 
 // A working folder: the user's, or a temporary one removed at the end.
 class WorkDir {
