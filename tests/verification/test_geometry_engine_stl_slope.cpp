@@ -70,7 +70,10 @@ struct SlopeRun {
 
 SlopeRun body_on_stl_slope(double theta, double mu, bool clump) {
   namespace fs = std::filesystem;
-  const fs::path dir = fs::temp_directory_path() / "soydem_test_stl_slope";
+  // One folder per test: ctest runs the tests of this file in parallel processes, and a shared
+  // sheet.stl was read by one while another rewrote it.
+  const fs::path dir = fs::temp_directory_path() /
+                       ("soydem_test_stl_slope_" + std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()));
   fs::create_directories(dir);
   const std::string file = (dir / "sheet.stl").string();
   write_stl(file, jittered_sheet_mm(), StlFormat::Binary, "slope");
