@@ -164,7 +164,8 @@ class Simulation {
   SphereArrays spheres_;
   // Touching particle contacts, sorted by key (the active list; rebuilt every step in order).
   std::vector<ParticleContact> pcontacts_, pcontacts_next_;
-  // Candidates from the neighbour build: compact arrays, sorted by key. Group g (one body
+  // Candidates from the neighbour build: compact arrays, grouped by body pair (pairs in key
+  // order), in gap order inside a group. Group g (one body
   // pair) owns candidates [pair_group_start_[g], pair_group_start_[g+1]) and active contacts
   // [group_active_start_[g], group_active_start_[g+1]). index_contacts() derives the groups and
   // the per-body group lists (CSR, fixed order, so the gather sums in the same order whatever
@@ -211,6 +212,7 @@ class Simulation {
   bool update_motion_bounds();  // fills body_moved_/wall_moved_; true when the skin is used up
   void rebuild_neighbours();
   void index_contacts();
+  void order_candidates_by_gap();
   void spatial_sort();
   void update_walls();
   void compute_particle_forces();

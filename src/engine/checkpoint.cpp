@@ -251,10 +251,16 @@ void Simulation::restore_state(std::string_view bytes) {
   if (cand_a.size() != cand_key.size() || cand_b.size() != cand_key.size() || cand_warm.size() != cand_key.size() ||
       cand_gap.size() != cand_key.size())
     bad("candidate arrays");
+  // Body pairs in key order, each pair's candidates distinct (in gap order, which
+  // index_contacts() restores if a state of an older version was in key order).
+  std::size_t pair_start = 0;
   for (std::size_t c = 0; c < cand_key.size(); ++c) {
     check_sphere(cand_a[c]);
     check_sphere(cand_b[c]);
-    if ((c > 0 && !(cand_key[c - 1] < cand_key[c])) || (cand_key[c] >> 40) >= nb ||
+    if (c > 0 && (cand_key[c - 1] >> 16) != (cand_key[c] >> 16)) pair_start = c;
+    for (std::size_t q = pair_start; q < c; ++q)
+      if (cand_key[q] == cand_key[c]) bad("candidate list");
+    if ((c > 0 && (cand_key[c - 1] >> 16) > (cand_key[c] >> 16)) || (cand_key[c] >> 40) >= nb ||
         ((cand_key[c] >> 16) & 0xffffff) >= nb || sp.body[cand_a[c]] != static_cast<int>(cand_key[c] >> 40) ||
         sp.body[cand_b[c]] != static_cast<int>((cand_key[c] >> 16) & 0xffffff))
       bad("candidate list");

@@ -102,6 +102,15 @@ struct Candidate {
   double gap;  // centre distance minus the radii
 };
 
+// Candidates are grouped by body pair (pairs in key order) and ordered by gap inside a group,
+// ties by key: the force pass then stops at a group's first candidate whose gap is wider than
+// the bodies have moved, without reading the far ones (most of a group, in a settled bed).
+bool candidate_order(const Candidate& x, const Candidate& y) {
+  if ((x.key >> 16) != (y.key >> 16)) return x.key < y.key;
+  if (x.gap != y.gap) return x.gap < y.gap;
+  return x.key < y.key;
+}
+
 // Round-off allowance when a gap is compared with displacements [m] (positions are ~1e-1 m).
 constexpr double kGapRoundOff = 1e-12;
 
@@ -614,7 +623,7 @@ void Simulation::rebuild_neighbours() {
             }
           }
         }
-        std::sort(local.begin(), local.end(), [](const auto& x, const auto& y) { return x.key < y.key; });
+        std::sort(local.begin(), local.end(), candidate_order);
         per_body[i] = local;
       }
     });
@@ -634,14 +643,20 @@ void Simulation::rebuild_neighbours() {
       std::vector<Candidate>().swap(v);
     }
   }
-  // Ellipsoid warm starts carry over by a merge of the sorted key lists (no hash map); the
+  // Ellipsoid warm starts carry over by a merge of the two lists' body pairs (both in key
+  // order; no hash map), then a look through the old pair's few candidates (in gap order). The
   // history lives in the active list, keyed the same way.
   {
     std::vector<double> new_warm(new_key.size(), -1.0);
     std::size_t o = 0;
     for (std::size_t c = 0; c < new_key.size(); ++c) {
-      while (o < cand_key_.size() && cand_key_[o] < new_key[c]) ++o;
-      if (o < cand_key_.size() && cand_key_[o] == new_key[c]) new_warm[c] = cand_warm_[o];
+      const std::uint64_t pair = new_key[c] >> 16;
+      while (o < cand_key_.size() && (cand_key_[o] >> 16) < pair) ++o;
+      for (std::size_t q = o; q < cand_key_.size() && (cand_key_[q] >> 16) == pair; ++q)
+        if (cand_key_[q] == new_key[c]) {
+          new_warm[c] = cand_warm_[q];
+          break;
+        }
     }
     cand_warm_ = std::move(new_warm);
   }
@@ -716,6 +731,33 @@ void Simulation::rebuild_neighbours() {
   for (std::size_t g = 0; g < walls_.size(); ++g) ref_wall_pose_[g] = walls_[g].pose;
 }
 
+// The force pass relies on each group's candidates being in gap order (candidate_order). The
+// neighbour build makes them so; a state restored from a checkpoint written before that order
+// existed is put in it here.
+void Simulation::order_candidates_by_gap() {
+  const std::size_t ng = pair_group_start_.size() - 1;
+  std::vector<Candidate> buf;
+  for (std::size_t g = 0; g < ng; ++g) {
+    const int c0 = pair_group_start_[g], c1 = pair_group_start_[g + 1];
+    if (std::is_sorted(cand_gap_.begin() + c0, cand_gap_.begin() + c1)) continue;
+    buf.clear();
+    std::vector<double> warm(cand_warm_.begin() + c0, cand_warm_.begin() + c1);
+    for (int c = c0; c < c1; ++c) buf.push_back({cand_key_[c], cand_sphere_a_[c], cand_sphere_b_[c], cand_gap_[c]});
+    std::vector<int> perm(buf.size());
+    for (std::size_t q = 0; q < perm.size(); ++q) perm[q] = static_cast<int>(q);
+    std::sort(perm.begin(), perm.end(), [&](int x, int y) { return candidate_order(buf[x], buf[y]); });
+    for (std::size_t q = 0; q < perm.size(); ++q) {
+      const Candidate& cd = buf[perm[q]];
+      const int c = c0 + static_cast<int>(q);
+      cand_key_[c] = cd.key;
+      cand_sphere_a_[c] = cd.sphere_a;
+      cand_sphere_b_[c] = cd.sphere_b;
+      cand_gap_[c] = cd.gap;
+      cand_warm_[c] = warm[perm[q]];
+    }
+  }
+}
+
 void Simulation::index_contacts() {
   const std::size_t nc = cand_key_.size(), nb = bodies_.size();
   if (cand_warm_.size() != nc) cand_warm_.assign(nc, -1.0);
@@ -730,6 +772,7 @@ void Simulation::index_contacts() {
     if (c == 0 || (cand_key_[c] >> 16) != (cand_key_[c - 1] >> 16)) pair_group_start_.push_back(static_cast<int>(c));
   pair_group_start_.push_back(static_cast<int>(nc));
   const std::size_t ng = pair_group_start_.size() - 1;
+  order_candidates_by_gap();
   group_body_a_.resize(ng);
   group_body_b_.resize(ng);
   group_reach2_.resize(ng);
@@ -755,7 +798,7 @@ void Simulation::index_contacts() {
     const double reach = ta.bounding_radius + tb.bounding_radius;
     group_reach2_[g] = reach * reach;
     group_spheres_[g] = ta.kind != ShapeKind::Ellipsoid && tb.kind != ShapeKind::Ellipsoid;
-    group_min_gap_[g] = *std::min_element(cand_gap_.begin() + pair_group_start_[g], cand_gap_.begin() + pair_group_start_[g + 1]);
+    group_min_gap_[g] = cand_gap_[pair_group_start_[g]];  // the group is in gap order
     while (o < pcontacts_.size() && (pcontacts_[o].key >> 16) < pair) ++o;
     group_active_start_[g] = static_cast<int>(o);
     while (o < pcontacts_.size() && (pcontacts_[o].key >> 16) == pair) {
@@ -945,6 +988,11 @@ void Simulation::compute_particle_forces() {
   const double dt = dt_info_.dt;
   const Vec3* sphere_pos = spheres_.position.data();
   const double* sphere_rad = spheres_.radius.data();
+  // Key order inside a group is (sphere a, sphere b) order, read from lines already in cache.
+  auto key_before = [this](int x, int y) {
+    return cand_sphere_a_[x] != cand_sphere_a_[y] ? cand_sphere_a_[x] < cand_sphere_a_[y]
+                                                  : cand_sphere_b_[x] < cand_sphere_b_[y];
+  };
   std::vector<int> new_start(ngroups + 1, 0);
   dispatch_laws(settings_.contact, [&](auto kernel) {
     using Kernel = decltype(kernel);
@@ -983,9 +1031,10 @@ void Simulation::compute_particle_forces() {
           found.push_back(s);
           ++count;
         };
+        const std::size_t first_found = found.size();
         if (group_spheres_[g]) {
           for (int c = c0; c < c1; ++c) {
-            if (cand_gap_[c] > moved) continue;
+            if (cand_gap_[c] > moved) break;  // and so are the rest (gap order)
             const int ka = cand_sphere_a_[c], kb = cand_sphere_b_[c];
             const Vec3 d = sphere_pos[ka] - sphere_pos[kb];
             const double ra = sphere_rad[ka], rb = sphere_rad[kb];
@@ -1001,11 +1050,18 @@ void Simulation::compute_particle_forces() {
           }
         } else {
           for (int c = c0; c < c1; ++c) {
-            if (cand_gap_[c] > moved) continue;
+            if (cand_gap_[c] > moved) break;
             SubContact s;
             if (contact_geometry(g, c, s.kin.overlap, s.kin.normal, s.point, s.kin.r_eff)) accept(c, s);
           }
         }
+        // Back to key order (the active list's order, which the history merge below needs);
+        // a group rarely has more than a few touching sub-contacts.
+        for (std::size_t q = first_found + 1; q < found.size(); ++q)
+          for (std::size_t r = q; r > first_found && key_before(found_at[r].candidate, found_at[r - 1].candidate); --r) {
+            std::swap(found_at[r], found_at[r - 1]);
+            std::swap(found[r], found[r - 1]);
+          }
         group_count_[g] = count;
       }
 #pragma omp single
