@@ -171,12 +171,18 @@ class Simulation {
   // the per-body group lists (CSR, fixed order, so the gather sums in the same order whatever
   // the thread count).
   std::vector<std::uint64_t> cand_key_;
-  std::vector<int> cand_sphere_a_, cand_sphere_b_;
+  // What the force pass reads of a candidate, in one 16-byte record: one cache line holds a
+  // group's nearest candidates (separate arrays cost three misses per touching group).
+  struct CandidatePair {
+    int sphere_a, sphere_b;
+    double gap;  // see cand gaps below
+  };
+  std::vector<CandidatePair> cand_;
   std::vector<double> cand_warm_;           // ellipsoid pairs: Perram-Wertheim parameter of the last step
   // Gaps at the last neighbour build (bounding spheres for ellipsoids). Two spheres close a gap
   // by at most the sum of their displacements since then, so a candidate (or a whole group, by
   // its smallest gap) farther apart than its bodies have moved cannot touch and is not looked at.
-  std::vector<double> cand_gap_, group_min_gap_, wall_cand_gap_;
+  std::vector<double> group_min_gap_, wall_cand_gap_;
   std::vector<double> body_moved_;          // largest displacement of a body's spheres since the build
   std::vector<double> wall_moved_;          // largest displacement of a wall group's points since the build
   std::vector<int> pair_group_start_;

@@ -164,7 +164,17 @@ void Simulation::save_state(std::string& bytes) const {
   o(static_cast<std::uint64_t>(walls_.size()), static_cast<std::uint64_t>(materials_.size()));
   o(dt_info_, skin_, time_, step_, rebuilds_, next_id_, prepared_, need_rebuild_);
   o(bodies_, spheres_, pcontacts_);
-  o(cand_key_, cand_sphere_a_, cand_sphere_b_, cand_warm_, cand_gap_);
+  {
+    // The file keeps one array per field (format unchanged).
+    std::vector<int> cand_a, cand_b;
+    std::vector<double> cand_gap;
+    for (const auto& c : cand_) {
+      cand_a.push_back(c.sphere_a);
+      cand_b.push_back(c.sphere_b);
+      cand_gap.push_back(c.gap);
+    }
+    o(cand_key_, cand_a, cand_b, cand_warm_, cand_gap);
+  }
   o(wcontacts_, wall_group_start_, wall_candidates_, wall_cand_gap_);
   o(ref_sphere_pos_, ref_body_pos_, ref_wall_pose_);
   for (const auto& w : walls_) o(w.pose, w.force, w.torque);
@@ -309,10 +319,9 @@ void Simulation::restore_state(std::string_view bytes) {
   s.spheres_ = std::move(sp);
   s.pcontacts_ = std::move(pc);
   s.cand_key_ = std::move(cand_key);
-  s.cand_sphere_a_ = std::move(cand_a);
-  s.cand_sphere_b_ = std::move(cand_b);
+  s.cand_.resize(cand_a.size());
+  for (std::size_t c = 0; c < cand_a.size(); ++c) s.cand_[c] = {cand_a[c], cand_b[c], cand_gap[c]};
   s.cand_warm_ = std::move(cand_warm);
-  s.cand_gap_ = std::move(cand_gap);
   s.wcontacts_ = std::move(wc);
   s.wall_group_start_ = std::move(wall_group_start);
   s.wall_candidates_ = std::move(wall_candidates);

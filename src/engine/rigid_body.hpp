@@ -21,38 +21,89 @@ inline void sin_cos(double x, double& s, double& c) {
   }
 }
 
-// Exact rotation about body axis k by the angle h * pi_k / I_k: the body-frame angular
+// The state of N bodies' free rotation, one array per component: written so that the compiler
+// turns each line of the splitting into one SIMD operation over the N bodies. Every lane does
+// exactly the operations of the one-body step (N = 1), so a body's result is the same bits
+// whether it went through a batch or alone (tests/verification/test_engine_rigid_body.cpp).
+template <int N>
+struct RotorBatch {
+  double pi[3][N];   // body-frame angular momentum
+  double q[4][N];    // orientation w, x, y, z
+  double inv[3][N];  // principal inverse moments
+};
+
+// Exact rotation about body axis K by the angle h * pi_K / I_K: the body-frame angular
 // momentum rotates backwards, the orientation forwards, so R(q) pi (world L) is unchanged.
-[[gnu::always_inline]] inline void rotate_about_body_axis(int k, double h, const Vec3& inv_inertia, Vec3& pi, Quat& q) {
-  const double angle = h * pi[k] * inv_inertia[k];
-  if (angle == 0.0) return;
-  double hs, hc;
-  sin_cos(0.5 * angle, hs, hc);
-  const double c = hc * hc - hs * hs, s = 2.0 * hs * hc;  // of the whole angle
-  const int i = (k + 1) % 3, j = (k + 2) % 3;
-  const double pi_i = pi[i], pi_j = pi[j];
-  pi[i] = c * pi_i + s * pi_j;
-  pi[j] = -s * pi_i + c * pi_j;
-  // q * (hc, hs e_k), written out: half the multiplications of a general product.
-  const double w = q.w();
-  Vec3 v = q.vec();
-  const Vec3 vk = v;
-  q.w() = w * hc - hs * vk[k];
-  v *= hc;
-  v[k] += w * hs;
-  v[i] += hs * vk[j];  // e_k x-terms of v x (hs e_k)
-  v[j] -= hs * vk[i];
-  q.vec() = v;
+template <int K, int N>
+[[gnu::always_inline]] inline void rotate_about_body_axis(double h, RotorBatch<N>& b) {
+  constexpr int I = (K + 1) % 3, J = (K + 2) % 3;
+  double hs[N], hc[N];
+  bool all_small = true;
+  for (int l = 0; l < N; ++l) {
+    // sin and cos of the half angle by the series of sin_cos (branch-free over the lanes).
+    const double x = 0.5 * (h * b.pi[K][l] * b.inv[K][l]);
+    const double x2 = x * x;
+    hs[l] = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0));
+    hc[l] = 1.0 - 0.5 * x2 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0));
+    all_small = all_small && std::abs(x) < 1e-3;
+  }
+  if (!all_small)
+    for (int l = 0; l < N; ++l) sin_cos(0.5 * (h * b.pi[K][l] * b.inv[K][l]), hs[l], hc[l]);
+  for (int l = 0; l < N; ++l) {
+    const double c = hc[l] * hc[l] - hs[l] * hs[l], s = 2.0 * hs[l] * hc[l];  // of the whole angle
+    const double pi_i = b.pi[I][l], pi_j = b.pi[J][l];
+    b.pi[I][l] = c * pi_i + s * pi_j;
+    b.pi[J][l] = -s * pi_i + c * pi_j;
+    // q * (hc, hs e_K), written out: half the multiplications of a general product.
+    const double w = b.q[0][l], vk = b.q[1 + K][l], vi = b.q[1 + I][l], vj = b.q[1 + J][l];
+    b.q[0][l] = w * hc[l] - hs[l] * vk;
+    b.q[1 + K][l] = vk * hc[l] + w * hs[l];
+    b.q[1 + I][l] = vi * hc[l] + hs[l] * vj;  // e_K x-terms of v x (hs e_K)
+    b.q[1 + J][l] = vj * hc[l] - hs[l] * vi;
+  }
 }
 
-// One free-rotation step of length dt: x(dt/2) y(dt/2) z(dt) y(dt/2) x(dt/2).
+// One free-rotation step of length dt: x(dt/2) y(dt/2) z(dt) y(dt/2) x(dt/2), then the norm of
+// q reset (only round-off drift: each factor is a unit quaternion).
+template <int N>
+inline void free_rotation(double dt, RotorBatch<N>& b) {
+  rotate_about_body_axis<0>(0.5 * dt, b);
+  rotate_about_body_axis<1>(0.5 * dt, b);
+  rotate_about_body_axis<2>(dt, b);
+  rotate_about_body_axis<1>(0.5 * dt, b);
+  rotate_about_body_axis<0>(0.5 * dt, b);
+  for (int l = 0; l < N; ++l) {
+    const double n = std::sqrt(b.q[0][l] * b.q[0][l] + b.q[1][l] * b.q[1][l] + b.q[2][l] * b.q[2][l] +
+                               b.q[3][l] * b.q[3][l]);
+    for (int c = 0; c < 4; ++c) b.q[c][l] /= n;
+  }
+}
+
+// The batch's lane l from / to the body's own records.
+template <int N>
+inline void load_rotor(RotorBatch<N>& b, int l, const Vec3& inv_inertia, const Vec3& pi, const Quat& q) {
+  for (int c = 0; c < 3; ++c) {
+    b.pi[c][l] = pi[c];
+    b.inv[c][l] = inv_inertia[c];
+  }
+  b.q[0][l] = q.w();
+  b.q[1][l] = q.x();
+  b.q[2][l] = q.y();
+  b.q[3][l] = q.z();
+}
+
+template <int N>
+inline void store_rotor(const RotorBatch<N>& b, int l, Vec3& pi, Quat& q) {
+  for (int c = 0; c < 3; ++c) pi[c] = b.pi[c][l];
+  q = Quat(b.q[0][l], b.q[1][l], b.q[2][l], b.q[3][l]);
+}
+
+// One body.
 inline void free_rotation(double dt, const Vec3& inv_inertia, Vec3& pi, Quat& q) {
-  rotate_about_body_axis(0, 0.5 * dt, inv_inertia, pi, q);
-  rotate_about_body_axis(1, 0.5 * dt, inv_inertia, pi, q);
-  rotate_about_body_axis(2, dt, inv_inertia, pi, q);
-  rotate_about_body_axis(1, 0.5 * dt, inv_inertia, pi, q);
-  rotate_about_body_axis(0, 0.5 * dt, inv_inertia, pi, q);
-  q.normalize();  // only removes round-off drift; each factor is a unit quaternion
+  RotorBatch<1> b;
+  load_rotor(b, 0, inv_inertia, pi, q);
+  free_rotation(dt, b);
+  store_rotor(b, 0, pi, q);
 }
 
 // The same step for a body whose three principal moments are equal (a sphere): the angular

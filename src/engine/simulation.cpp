@@ -244,6 +244,7 @@ std::size_t Simulation::remove_bodies(const std::function<bool(std::size_t)>& pr
   wall_candidates_.clear();
   wall_cand_gap_.clear();
   cand_key_.clear();  // slots changed: the next step rebuilds the candidates
+  cand_.clear();
   need_rebuild_ = true;
   return removed;
 }
@@ -373,13 +374,36 @@ void Simulation::kick(double h, bool rotation_current) {
 
 void Simulation::drift(double dt) {
   const std::size_t n = bodies_.size();
-  parallel_for(n, kParallelMin, [&](std::size_t i) {
-    bodies_.position[i] += dt * bodies_.velocity[i];
+  auto isotropic = [&](std::size_t i) {
     const Vec3& inv_i = bodies_.inv_inertia[i];
-    if (inv_i.x() == inv_i.y() && inv_i.y() == inv_i.z())
-      engine::free_rotation_isotropic(dt, inv_i.x(), bodies_.angular_momentum_body[i], bodies_.orientation[i]);
+    return inv_i.x() == inv_i.y() && inv_i.y() == inv_i.z();
+  };
+  auto one_body = [&](std::size_t i) {
+    if (isotropic(i))
+      engine::free_rotation_isotropic(dt, bodies_.inv_inertia[i].x(), bodies_.angular_momentum_body[i],
+                                      bodies_.orientation[i]);
     else
-      engine::free_rotation(dt, inv_i, bodies_.angular_momentum_body[i], bodies_.orientation[i]);
+      engine::free_rotation(dt, bodies_.inv_inertia[i], bodies_.angular_momentum_body[i], bodies_.orientation[i]);
+  };
+  // Rotations four bodies at a time (SIMD over the bodies; the same bits as one at a time).
+  // Batches start at fixed indices, whatever the thread count.
+  constexpr std::size_t kLanes = 4;
+  parallel_for((n + kLanes - 1) / kLanes, kParallelMin / kLanes, [&](std::size_t batch) {
+    const std::size_t i0 = batch * kLanes, i1 = std::min(n, i0 + kLanes);
+    for (std::size_t i = i0; i < i1; ++i) bodies_.position[i] += dt * bodies_.velocity[i];
+    bool full = i1 - i0 == kLanes;
+    for (std::size_t i = i0; full && i < i1; ++i) full = !isotropic(i);
+    if (!full) {
+      for (std::size_t i = i0; i < i1; ++i) one_body(i);
+      return;
+    }
+    engine::RotorBatch<kLanes> rotors;
+    for (std::size_t l = 0; l < kLanes; ++l)
+      engine::load_rotor(rotors, static_cast<int>(l), bodies_.inv_inertia[i0 + l], bodies_.angular_momentum_body[i0 + l],
+                         bodies_.orientation[i0 + l]);
+    engine::free_rotation(dt, rotors);
+    for (std::size_t l = 0; l < kLanes; ++l)
+      engine::store_rotor(rotors, static_cast<int>(l), bodies_.angular_momentum_body[i0 + l], bodies_.orientation[i0 + l]);
   });
 }
 
@@ -526,6 +550,7 @@ void Simulation::spatial_sort() {
   }
   std::sort(pcontacts_.begin(), pcontacts_.end(), [](const auto& x, const auto& y) { return x.key < y.key; });
   cand_key_.clear();  // rebuilt right after the sort (ellipsoid warm starts restart cold)
+  cand_.clear();
   for (auto& c : wcontacts_) {
     c.body = new_slot[c.body];
     c.sphere = new_sphere[c.sphere];
@@ -545,8 +570,7 @@ void Simulation::rebuild_neighbours() {
 
   // --- particle-particle candidates: spheres within r_a + r_b + skin -----------------
   std::vector<std::uint64_t> new_key;
-  std::vector<int> new_sa, new_sb;
-  std::vector<double> new_gap;
+  std::vector<CandidatePair> new_cand;
   if (ns > 0) {
     double rmax = 0;
     for (double r : spheres_.radius) rmax = std::max(rmax, r);
@@ -630,15 +654,11 @@ void Simulation::rebuild_neighbours() {
     std::size_t total = 0;
     for (const auto& v : per_body) total += v.size();
     new_key.reserve(total);
-    new_sa.reserve(total);
-    new_sb.reserve(total);
-    new_gap.reserve(total);
+    new_cand.reserve(total);
     for (auto& v : per_body) {
       for (const Candidate& cd : v) {
         new_key.push_back(cd.key);
-        new_sa.push_back(cd.sphere_a);
-        new_sb.push_back(cd.sphere_b);
-        new_gap.push_back(cd.gap);
+        new_cand.push_back({cd.sphere_a, cd.sphere_b, cd.gap});
       }
       std::vector<Candidate>().swap(v);
     }
@@ -661,9 +681,7 @@ void Simulation::rebuild_neighbours() {
     cand_warm_ = std::move(new_warm);
   }
   cand_key_ = std::move(new_key);
-  cand_sphere_a_ = std::move(new_sa);
-  cand_sphere_b_ = std::move(new_sb);
-  cand_gap_ = std::move(new_gap);
+  cand_ = std::move(new_cand);
   index_contacts();
 
   // --- particle-wall candidates: (sphere, group, shape) within skin -------------------
@@ -739,10 +757,11 @@ void Simulation::order_candidates_by_gap() {
   std::vector<Candidate> buf;
   for (std::size_t g = 0; g < ng; ++g) {
     const int c0 = pair_group_start_[g], c1 = pair_group_start_[g + 1];
-    if (std::is_sorted(cand_gap_.begin() + c0, cand_gap_.begin() + c1)) continue;
+    if (std::is_sorted(cand_.begin() + c0, cand_.begin() + c1, [](const auto& x, const auto& y) { return x.gap < y.gap; }))
+      continue;
     buf.clear();
     std::vector<double> warm(cand_warm_.begin() + c0, cand_warm_.begin() + c1);
-    for (int c = c0; c < c1; ++c) buf.push_back({cand_key_[c], cand_sphere_a_[c], cand_sphere_b_[c], cand_gap_[c]});
+    for (int c = c0; c < c1; ++c) buf.push_back({cand_key_[c], cand_[c].sphere_a, cand_[c].sphere_b, cand_[c].gap});
     std::vector<int> perm(buf.size());
     for (std::size_t q = 0; q < perm.size(); ++q) perm[q] = static_cast<int>(q);
     std::sort(perm.begin(), perm.end(), [&](int x, int y) { return candidate_order(buf[x], buf[y]); });
@@ -750,9 +769,7 @@ void Simulation::order_candidates_by_gap() {
       const Candidate& cd = buf[perm[q]];
       const int c = c0 + static_cast<int>(q);
       cand_key_[c] = cd.key;
-      cand_sphere_a_[c] = cd.sphere_a;
-      cand_sphere_b_[c] = cd.sphere_b;
-      cand_gap_[c] = cd.gap;
+      cand_[c] = {cd.sphere_a, cd.sphere_b, cd.gap};
       cand_warm_[c] = warm[perm[q]];
     }
   }
@@ -762,7 +779,7 @@ void Simulation::index_contacts() {
   const std::size_t nc = cand_key_.size(), nb = bodies_.size();
   if (cand_warm_.size() != nc) cand_warm_.assign(nc, -1.0);
   // Without known gaps every candidate is looked at.
-  if (cand_gap_.size() != nc) cand_gap_.assign(nc, -std::numeric_limits<double>::infinity());
+  if (cand_.size() != nc) throw std::logic_error("candidate arrays out of step");
   if (wall_cand_gap_.size() != wall_candidates_.size())
     wall_cand_gap_.assign(wall_candidates_.size(), -std::numeric_limits<double>::infinity());
   auto body_a_of = [&](std::uint64_t key) { return static_cast<int>(key >> 40); };
@@ -798,7 +815,7 @@ void Simulation::index_contacts() {
     const double reach = ta.bounding_radius + tb.bounding_radius;
     group_reach2_[g] = reach * reach;
     group_spheres_[g] = ta.kind != ShapeKind::Ellipsoid && tb.kind != ShapeKind::Ellipsoid;
-    group_min_gap_[g] = cand_gap_[pair_group_start_[g]];  // the group is in gap order
+    group_min_gap_[g] = cand_[pair_group_start_[g]].gap;  // the group is in gap order
     while (o < pcontacts_.size() && (pcontacts_[o].key >> 16) < pair) ++o;
     group_active_start_[g] = static_cast<int>(o);
     while (o < pcontacts_.size() && (pcontacts_[o].key >> 16) == pair) {
@@ -930,7 +947,7 @@ void Simulation::query_wall(std::size_t body, int sphere, const WallGroup& w, co
 // false when not touching. Sub-spheres: closed form; ellipsoids: src/geometry/ellipsoid*.
 bool Simulation::contact_geometry(int group, int c, double& overlap, Vec3& normal, Vec3& point, double& r_eff) {
   const int body_a = group_body_a_[group], body_b = group_body_b_[group];
-  const int sphere_a = cand_sphere_a_[c], sphere_b = cand_sphere_b_[c];
+  const int sphere_a = cand_[c].sphere_a, sphere_b = cand_[c].sphere_b;
   const bool ea = is_ellipsoid(body_a), eb = is_ellipsoid(body_b);
   if (!ea && !eb) {
     const Vec3 d = spheres_.position[sphere_a] - spheres_.position[sphere_b];
@@ -962,10 +979,13 @@ bool Simulation::contact_geometry(int group, int c, double& overlap, Vec3& norma
   return true;
 }
 
-// Where a touching sub-contact found by the geometry pass belongs (its SubContact is kept in
-// a parallel array, so that a group's sub-contacts reach the law without another copy).
+constexpr int kPrefetchGroups = 8;
+
+// Where a touching sub-contact found by the geometry pass belongs, and its two spheres (kept
+// here: by the law pass the candidate's record has left the cache). Its SubContact is kept in
+// a parallel array, so that a group's sub-contacts reach the law without another copy.
 struct TouchingAt {
-  int group, candidate;
+  int group, sphere_a, sphere_b;
 };
 
 void Simulation::compute_particle_forces() {
@@ -988,10 +1008,9 @@ void Simulation::compute_particle_forces() {
   const double dt = dt_info_.dt;
   const Vec3* sphere_pos = spheres_.position.data();
   const double* sphere_rad = spheres_.radius.data();
-  // Key order inside a group is (sphere a, sphere b) order, read from lines already in cache.
-  auto key_before = [this](int x, int y) {
-    return cand_sphere_a_[x] != cand_sphere_a_[y] ? cand_sphere_a_[x] < cand_sphere_a_[y]
-                                                  : cand_sphere_b_[x] < cand_sphere_b_[y];
+  // Key order inside a group is (sphere a, sphere b) order.
+  auto key_before = [](const TouchingAt& x, const TouchingAt& y) {
+    return x.sphere_a != y.sphere_a ? x.sphere_a < y.sphere_a : x.sphere_b < y.sphere_b;
   };
   std::vector<int> new_start(ngroups + 1, 0);
   dispatch_laws(settings_.contact, [&](auto kernel) {
@@ -1007,6 +1026,12 @@ void Simulation::compute_particle_forces() {
       // every step, and two threads ran no faster than one here (bench/RESULTS.md, 2026-12-14).
 #pragma omp for schedule(static)
       for (int g = 0; g < ngroups; ++g) {
+        // A touching group's candidates lie far apart in the candidate arrays: ask for the
+        // first lines of one a few groups ahead while this one is worked on.
+        if (g + kPrefetchGroups < ngroups && group_count_[g + kPrefetchGroups] > 0) {
+          const int cp = pair_group_start_[g + kPrefetchGroups];
+          __builtin_prefetch(&cand_[cp]);
+        }
         const int a = group_body_a_[g], b = group_body_b_[g];
         const Vec3& xa = bodies_.position[a];
         const Vec3& xb = bodies_.position[b];
@@ -1027,15 +1052,15 @@ void Simulation::compute_particle_forces() {
           s.kin.dt = dt;
           s.lever_a = (s.point - xa).norm();
           s.lever_b = (s.point - xb).norm();
-          found_at.push_back({g, c});
+          found_at.push_back({g, cand_[c].sphere_a, cand_[c].sphere_b});
           found.push_back(s);
           ++count;
         };
         const std::size_t first_found = found.size();
         if (group_spheres_[g]) {
           for (int c = c0; c < c1; ++c) {
-            if (cand_gap_[c] > moved) break;  // and so are the rest (gap order)
-            const int ka = cand_sphere_a_[c], kb = cand_sphere_b_[c];
+            if (cand_[c].gap > moved) break;  // and so are the rest (gap order)
+            const int ka = cand_[c].sphere_a, kb = cand_[c].sphere_b;
             const Vec3 d = sphere_pos[ka] - sphere_pos[kb];
             const double ra = sphere_rad[ka], rb = sphere_rad[kb];
             const double dist2 = d.squaredNorm(), reach = ra + rb;
@@ -1050,7 +1075,7 @@ void Simulation::compute_particle_forces() {
           }
         } else {
           for (int c = c0; c < c1; ++c) {
-            if (cand_gap_[c] > moved) break;
+            if (cand_[c].gap > moved) break;
             SubContact s;
             if (contact_geometry(g, c, s.kin.overlap, s.kin.normal, s.point, s.kin.r_eff)) accept(c, s);
           }
@@ -1058,7 +1083,7 @@ void Simulation::compute_particle_forces() {
         // Back to key order (the active list's order, which the history merge below needs);
         // a group rarely has more than a few touching sub-contacts.
         for (std::size_t q = first_found + 1; q < found.size(); ++q)
-          for (std::size_t r = q; r > first_found && key_before(found_at[r].candidate, found_at[r - 1].candidate); --r) {
+          for (std::size_t r = q; r > first_found && key_before(found_at[r], found_at[r - 1]); --r) {
             std::swap(found_at[r], found_at[r - 1]);
             std::swap(found[r], found[r - 1]);
           }
@@ -1083,10 +1108,9 @@ void Simulation::compute_particle_forces() {
         int old = group_active_start_[g];
         const int old_end = group_active_start_[g + 1];
         for (std::size_t q = q0; q < q1; ++q) {
-          const int c = found_at[q].candidate;
           ParticleContact& pc = pcontacts_next_[new_start[g] + static_cast<int>(q - q0)];
-          pc.sphere_a = cand_sphere_a_[c];
-          pc.sphere_b = cand_sphere_b_[c];
+          pc.sphere_a = found_at[q].sphere_a;
+          pc.sphere_b = found_at[q].sphere_b;
           // The key from data already in cache, rather than one more scattered load.
           pc.key = pair_key(a, b, pc.sphere_a - bodies_.first_sphere[a], pc.sphere_b - bodies_.first_sphere[b]);
           pc.body_a = a;

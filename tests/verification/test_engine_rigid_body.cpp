@@ -97,6 +97,38 @@ TEST(FreeRotation, AngularMomentumConservedToRoundOffAndEnergyBoundedOverAMillio
   EXPECT_GT(q.angularDistance(Quat::Identity()), 0.1);  // it did tumble
 }
 
+// Simulation::drift rotates bodies four at a time (SIMD over the bodies). Each lane must do the
+// one-body step's operations exactly, or results would depend on where a body falls in the
+// batches (and so on how many bodies there are before it). Lane 2 turns by more than 1e-3 rad
+// per half step, which takes the library sin/cos instead of the series.
+TEST(FreeRotation, FourBodiesAtOnceGiveTheSameBitsAsOneAtATime) {
+  const Vec3 inv[4] = {kInertia.cwiseInverse(), Vec3(3e3, 1e4, 7e3), Vec3(5e4, 2e4, 9e4), Vec3(1e4, 1.0001e4, 2e4)};
+  Vec3 pi[4] = {kInertia.cwiseProduct(Vec3(3.0, -2.0, 1.5)), Vec3(-1e-4, 2e-5, 3e-4), Vec3(0.5, -0.2, 0.1),
+                Vec3(0.0, 0.0, 0.0)};
+  Quat q[4] = {Quat::Identity(), Quat(0.5, 0.5, -0.5, 0.5), Quat(Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized())),
+               Quat(0.0, 1.0, 0.0, 0.0)};
+  Vec3 pi_one[4];
+  Quat q_one[4];
+  for (int l = 0; l < 4; ++l) {
+    pi_one[l] = pi[l];
+    q_one[l] = q[l];
+  }
+  const double dt = 1e-4;
+  EXPECT_GT(0.5 * dt * std::abs(pi[2].x() * inv[2].x()), 1e-3);  // lane 2 takes sin/cos
+  engine::RotorBatch<4> b;
+  for (int step = 0; step < 2000; ++step) {
+    for (int l = 0; l < 4; ++l) engine::load_rotor(b, l, inv[l], pi[l], q[l]);
+    engine::free_rotation(dt, b);
+    for (int l = 0; l < 4; ++l) engine::store_rotor(b, l, pi[l], q[l]);
+    for (int l = 0; l < 4; ++l) engine::free_rotation(dt, inv[l], pi_one[l], q_one[l]);
+  }
+  for (int l = 0; l < 4; ++l) {
+    for (int c = 0; c < 3; ++c) EXPECT_EQ(pi[l][c], pi_one[l][c]) << "lane " << l << " pi " << c;
+    EXPECT_EQ(q[l].coeffs(), q_one[l].coeffs()) << "lane " << l;
+  }
+  EXPECT_GT(q[2].angularDistance(Quat(Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized()))), 0.5);  // it turned
+}
+
 TEST(FreeRotation, EngineStepOfAFreeBodyIsTheFreeRotorStep) {
   const Vec3 omega0(30.0, -20.0, 15.0);
   Top t = make_top(omega0);
