@@ -66,13 +66,22 @@ constexpr std::size_t kParallelMin = 2048;
 // set) ends in a libgomp barrier whose wake-up is a futex system call: about ten per step,
 // 10 % of a small rig run on this kind of virtual machine. Worksharing constructs (`omp for`,
 // `omp single`) inside `body` bind to no team then and run the whole range at no cost.
+//
+// Both ways call the one compiled copy of `body` (run_body is never inlined): two inlined copies
+// may be optimised differently (other FMA contractions, other vectorisation), and results would
+// then depend on the thread count by round-off (Determinism.* caught this once).
+template <class Body>
+[[gnu::noinline]] void run_body(Body& body) {
+  body();
+}
+
 template <class Body>
 void maybe_parallel(bool worth_it, Body&& body) {
   if (worth_it && omp_get_max_threads() > 1) {
 #pragma omp parallel
-    body();
+    run_body(body);
   } else {
-    body();
+    run_body(body);
   }
 }
 
@@ -410,12 +419,21 @@ void Simulation::drift(double dt) {
 void Simulation::update_sphere_positions() {
   const std::size_t n = bodies_.size();
   body_rotation_.resize(n);
+  // Each body's largest sphere displacement since the neighbour build comes with the new
+  // positions, while they are in registers (update_motion_bounds uses it; a rebuild resets it).
+  const bool track = ref_sphere_pos_.size() == spheres_.size();
+  body_moved_.resize(n);
   parallel_for(n, kParallelMin, [&](std::size_t i) {
     const Mat3 r = bodies_.orientation[i].toRotationMatrix();
     body_rotation_[i] = r;
     const Vec3& x = bodies_.position[i];
-    for (int k = bodies_.first_sphere[i]; k < bodies_.first_sphere[i + 1]; ++k)
-      spheres_.position[k] = x + r * spheres_.offset[k];
+    double d2 = 0;
+    for (int k = bodies_.first_sphere[i]; k < bodies_.first_sphere[i + 1]; ++k) {
+      const Vec3 p = x + r * spheres_.offset[k];
+      spheres_.position[k] = p;
+      if (track) d2 = std::max(d2, (p - ref_sphere_pos_[k]).squaredNorm());
+    }
+    body_moved_[i] = std::sqrt(d2);
   });
 }
 
@@ -450,15 +468,8 @@ void Simulation::run_until(double t_end) {
 
 bool Simulation::update_motion_bounds() {
   const std::size_t ns = spheres_.size(), nb = bodies_.size();
-  if (ref_sphere_pos_.size() != ns) return true;
-  body_moved_.resize(nb);
-  parallel_for(nb, kParallelMin, [&](std::size_t i) {
-    double d2 = 0;
-    for (int k = bodies_.first_sphere[i]; k < bodies_.first_sphere[i + 1]; ++k)
-      d2 = std::max(d2, (spheres_.position[k] - ref_sphere_pos_[k]).squaredNorm());
-    body_moved_[i] = std::sqrt(d2);
-  });
-  // The largest of the roots is the root of the largest square (sqrt is monotonic).
+  if (ref_sphere_pos_.size() != ns || body_moved_.size() != nb) return true;
+  // body_moved_ is this step's, from update_sphere_positions. The largest of the roots is the root of the largest square (sqrt is monotonic).
   double max_sphere = 0;
   for (double m : body_moved_) max_sphere = std::max(max_sphere, m);
   // Walls: how far any point of a moving group may have travelled since the rebuild.
@@ -981,6 +992,12 @@ bool Simulation::contact_geometry(int group, int c, double& overlap, Vec3& norma
 
 constexpr int kPrefetchGroups = 8;
 
+// a x b written out: in the large force-pass functions GCC stopped inlining Eigen's cross
+// (a call per sub-contact, ~5 % of a dense step).
+[[gnu::always_inline]] inline Vec3 cross(const Vec3& a, const Vec3& b) {
+  return Vec3(a.y() * b.z() - a.z() * b.y(), a.z() * b.x() - a.x() * b.z(), a.x() * b.y() - a.y() * b.x());
+}
+
 // Where a touching sub-contact found by the geometry pass belongs, and its two spheres (kept
 // here: by the law pass the candidate's record has left the cache). Its SubContact is kept in
 // a parallel array, so that a group's sub-contacts reach the law without another copy.
@@ -1018,8 +1035,9 @@ void Simulation::compute_particle_forces() {
     maybe_parallel(ngroups >= 256, [&] {
       static thread_local std::vector<TouchingAt> found_at;
       static thread_local std::vector<SubContact> found;
-      found_at.clear();
-      found.clear();
+      // Filled by index, grown by hand and never shrunk: a push_back per sub-contact was not
+      // inlined in this large function (a call each, ~3 % of a dense step).
+      std::size_t n_found = 0;
       // Static, not dynamic: each thread then takes the same groups (and so mostly the same
       // bodies, which are sorted spatially) at every step, and their data stays in its core's
       // cache. With dynamic chunks half of the group and contact records moved between the cores
@@ -1047,16 +1065,21 @@ void Simulation::compute_particle_forces() {
         const Vec3& va = bodies_.velocity[a];
         const Vec3& vb = bodies_.velocity[b];
         int count = 0;
-        auto accept = [&](int c, SubContact& s) {
-          s.kin.v_rel = (va + wa.cross(s.point - xa)) - (vb + wb.cross(s.point - xb));
+        auto accept = [&](int c, SubContact& s) [[gnu::always_inline]] {
+          s.kin.v_rel = (va + cross(wa, s.point - xa)) - (vb + cross(wb, s.point - xb));
           s.kin.dt = dt;
           s.lever_a = (s.point - xa).norm();
           s.lever_b = (s.point - xb).norm();
-          found_at.push_back({g, cand_[c].sphere_a, cand_[c].sphere_b});
-          found.push_back(s);
+          if (n_found == found.size()) {
+            found.resize(2 * n_found + 256);
+            found_at.resize(found.size());
+          }
+          found_at[n_found] = {g, cand_[c].sphere_a, cand_[c].sphere_b};
+          found[n_found] = s;
+          ++n_found;
           ++count;
         };
-        const std::size_t first_found = found.size();
+        const std::size_t first_found = n_found;
         if (group_spheres_[g]) {
           for (int c = c0; c < c1; ++c) {
             if (cand_[c].gap > moved) break;  // and so are the rest (gap order)
@@ -1082,7 +1105,7 @@ void Simulation::compute_particle_forces() {
         }
         // Back to key order (the active list's order, which the history merge below needs);
         // a group rarely has more than a few touching sub-contacts.
-        for (std::size_t q = first_found + 1; q < found.size(); ++q)
+        for (std::size_t q = first_found + 1; q < n_found; ++q)
           for (std::size_t r = q; r > first_found && key_before(found_at[r], found_at[r - 1]); --r) {
             std::swap(found_at[r], found_at[r - 1]);
             std::swap(found[r], found[r - 1]);
@@ -1095,10 +1118,10 @@ void Simulation::compute_particle_forces() {
         pcontacts_next_.resize(new_start[ngroups]);
       }  // implicit barrier: the layout is known to all
       std::vector<ContactHistory*> hist;
-      for (std::size_t q0 = 0; q0 < found.size();) {
+      for (std::size_t q0 = 0; q0 < n_found;) {
         const int g = found_at[q0].group;
         std::size_t q1 = q0;
-        while (q1 < found.size() && found_at[q1].group == g) ++q1;
+        while (q1 < n_found && found_at[q1].group == g) ++q1;
         const int a = group_body_a_[g], b = group_body_b_[g];
         const Vec3& xa = bodies_.position[a];
         const Vec3& xb = bodies_.position[b];
@@ -1141,8 +1164,8 @@ void Simulation::compute_particle_forces() {
                       [&](std::size_t q, const Vec3& f, const contact::RollingTorque& rt) {
                         pcontacts_next_[new_start[g] + static_cast<int>(q)].force = f;
                         f_sum += f;
-                        ta_sum += (sub[q].point - xa).cross(f) + rt.on_a;
-                        tb_sum += (sub[q].point - xb).cross(-f) + rt.on_b;
+                        ta_sum += cross(sub[q].point - xa, f) + rt.on_a;
+                        tb_sum += cross(sub[q].point - xb, -f) + rt.on_b;
                       });
         group_force_[g] = f_sum;
         group_torque_a_[g] = ta_sum;
@@ -1239,7 +1262,7 @@ void Simulation::compute_wall_forces() {
           } else {
             s.point = spheres_.position[st.sphere] - (r - 0.5 * st.overlap) * s.kin.normal;
           }
-          s.kin.v_rel = (bodies_.velocity[a] + wa.cross(s.point - xa)) - tw.velocity_at(s.point);
+          s.kin.v_rel = (bodies_.velocity[a] + cross(wa, s.point - xa)) - tw.velocity_at(s.point);
           s.kin.r_eff = r;
           s.kin.m_eff = bodies_.mass[a];
           s.kin.dt = dt;
@@ -1259,7 +1282,7 @@ void Simulation::compute_wall_forces() {
                       [&](std::size_t q, const Vec3& f, const contact::RollingTorque& rt) {
                         WallContactState& st = wcontacts_[c0 + q];
                         st.force = f;
-                        st.torque = (sub[q].point - xa).cross(f) + rt.on_a;
+                        st.torque = cross(sub[q].point - xa, f) + rt.on_a;
                       });
       }
     });
