@@ -19,7 +19,7 @@ struct HertzMindlin {
   }
 
   // damping_scale_{n,t} are 1 for a lone contact (MultiContact::Sum).
-  static NormalTangentialForce evaluate(const PairParameters& p, const Kinematics& k,
+  [[gnu::always_inline]] static NormalTangentialForce evaluate(const PairParameters& p, const Kinematics& k,
                                         const Stiffness& s, double damping_scale_n,
                                         double damping_scale_t, bool attractive,
                                         ContactHistory& h) {

@@ -13,8 +13,9 @@ namespace soydem::engine {
 inline void sin_cos(double x, double& s, double& c) {
   if (std::abs(x) < 1e-3) {
     const double x2 = x * x;  // next terms: x^7/5040 and x^8/40320, below 1e-24 relative
-    s = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0));
-    c = 1.0 - 0.5 * x2 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0));
+    // Products with the reciprocals, not divisions (a division costs ~10 multiplications).
+    s = x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0)));
+    c = 1.0 - 0.5 * x2 * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0)));
   } else {
     s = std::sin(x);
     c = std::cos(x);
@@ -43,8 +44,8 @@ template <int K, int N>
     // sin and cos of the half angle by the series of sin_cos (branch-free over the lanes).
     const double x = 0.5 * (h * b.pi[K][l] * b.inv[K][l]);
     const double x2 = x * x;
-    hs[l] = x * (1.0 - x2 / 6.0 * (1.0 - x2 / 20.0));
-    hc[l] = 1.0 - 0.5 * x2 * (1.0 - x2 / 12.0 * (1.0 - x2 / 30.0));
+    hs[l] = x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0)));
+    hc[l] = 1.0 - 0.5 * x2 * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0)));
     all_small = all_small && std::abs(x) < 1e-3;
   }
   if (!all_small)
@@ -75,7 +76,8 @@ inline void free_rotation(double dt, RotorBatch<N>& b) {
   for (int l = 0; l < N; ++l) {
     const double n = std::sqrt(b.q[0][l] * b.q[0][l] + b.q[1][l] * b.q[1][l] + b.q[2][l] * b.q[2][l] +
                                b.q[3][l] * b.q[3][l]);
-    for (int c = 0; c < 4; ++c) b.q[c][l] /= n;
+    const double inv_n = 1.0 / n;
+    for (int c = 0; c < 4; ++c) b.q[c][l] *= inv_n;
   }
 }
 
