@@ -713,10 +713,10 @@ void Simulation::rebuild_neighbours() {
     maybe_parallel(nthreads > 1, [&] {
       const int t = omp_get_thread_num(), nt = omp_get_num_threads();
       std::vector<WallContact> tmp;
-      auto& out = chunks[t];
-      auto& out_gap = gap_chunks[t];
-      out.clear();
-      out_gap.clear();
+      // Local lists, moved in at the end: the chunks' headers share a cache line (see
+      // compute_wall_forces).
+      std::vector<std::array<int, 3>> out;
+      std::vector<double> out_gap;
       const std::size_t i0 = nb * t / nt, i1 = nb * (t + 1) / nt;
       for (std::size_t i = i0; i < i1; ++i) {
         const double r_body = templates_[bodies_.template_index[i]].bounding_radius;
@@ -744,6 +744,8 @@ void Simulation::rebuild_neighbours() {
           }
         }
       }
+      chunks[t] = std::move(out);
+      gap_chunks[t] = std::move(out_gap);
       if (t == 0) used_chunks = nt;
     });
     wall_candidates_.clear();
@@ -1188,7 +1190,11 @@ void Simulation::compute_wall_forces() {
   int used_chunks = 1;
   maybe_parallel(nthreads > 1, [&] {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
-    std::vector<WallContactState>& out = wall_chunks_[t];
+    // The threads' list headers sit side by side in wall_chunks_ (one cache line): pushing
+    // through them made both cores write that line at every contact, and the queries ran no
+    // faster on two threads than on one. Each thread fills its own local list instead.
+    std::vector<WallContactState> out;
+    out.swap(wall_chunks_[t]);  // keeps the capacity from the last step
     out.clear();
     std::vector<WallContact> found;
     const std::size_t k0 = ncand * t / nt, k1 = ncand * (t + 1) / nt;
@@ -1218,6 +1224,7 @@ void Simulation::compute_wall_forces() {
         out.push_back(st);
       }
     }
+    wall_chunks_[t].swap(out);
     if (t == 0) used_chunks = nt;  // OpenMP may give fewer threads than asked for
   });
   wcontacts_next_.clear();
