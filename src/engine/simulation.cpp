@@ -123,11 +123,14 @@ bool candidate_order(const Candidate& x, const Candidate& y) {
 // Round-off allowance when a gap is compared with displacements [m] (positions are ~1e-1 m).
 constexpr double kGapRoundOff = 1e-12;
 
+// Wall-contact order: the order in which the wall candidates are built and queried (body, wall
+// group, shape, sphere; then the shape's feature), so each step's list comes out sorted and the
+// history is found by walking the previous list forward, not by a search per contact.
 bool wall_less(const WallContactState& x, const WallContactState& y) {
   if (x.body != y.body) return x.body < y.body;
   if (x.group != y.group) return x.group < y.group;
-  if (x.sphere != y.sphere) return x.sphere < y.sphere;
   if (x.shape != y.shape) return x.shape < y.shape;
+  if (x.sphere != y.sphere) return x.sphere < y.sphere;
   return x.feature < y.feature;
 }
 
@@ -789,6 +792,9 @@ void Simulation::order_candidates_by_gap() {
 }
 
 void Simulation::index_contacts() {
+  // A state restored from a checkpoint of a version with another wall-contact order.
+  if (!std::is_sorted(wcontacts_.begin(), wcontacts_.end(), wall_less))
+    std::sort(wcontacts_.begin(), wcontacts_.end(), wall_less);
   const std::size_t nc = cand_key_.size(), nb = bodies_.size();
   if (cand_warm_.size() != nc) cand_warm_.assign(nc, -1.0);
   // Without known gaps every candidate is looked at.
@@ -1197,6 +1203,8 @@ void Simulation::compute_wall_forces() {
     out.swap(wall_chunks_[t]);  // keeps the capacity from the last step
     out.clear();
     std::vector<WallContact> found;
+    auto old = wcontacts_.end();
+    bool searched = false;
     const std::size_t k0 = ncand * t / nt, k1 = ncand * (t + 1) / nt;
     for (std::size_t q = k0; q < k1; ++q) {
       const auto& cand = wall_candidates_[q];
@@ -1219,7 +1227,13 @@ void Simulation::compute_wall_forces() {
         st.point = w.pose.to_world(wc.point);
         // Reuse .force as scratch for the world normal until the force is evaluated.
         st.force = w.pose.rotation * wc.normal;
-        const auto old = std::lower_bound(wcontacts_.begin(), wcontacts_.end(), st, wall_less);
+        // This thread's contacts come in wall_less order: the first is searched for, the rest
+        // found by walking on from there.
+        if (!searched) {
+          old = std::lower_bound(wcontacts_.begin(), wcontacts_.end(), st, wall_less);
+          searched = true;
+        }
+        while (old != wcontacts_.end() && wall_less(*old, st)) ++old;
         if (old != wcontacts_.end() && !wall_less(st, *old)) st.history = old->history;
         out.push_back(st);
       }
