@@ -1044,7 +1044,18 @@ void Simulation::compute_particle_forces() {
       static thread_local std::vector<TouchingAt> found_at;
       static thread_local std::vector<SubContact> found;
       // Filled by index, grown by hand and never shrunk: a push_back per sub-contact was not
-      // inlined in this large function (a call each, ~3 % of a dense step).
+      // inlined in this large function (a call each, ~3 % of a dense step). Sized from the last
+      // step's contacts and grown by a quarter, not doubled (which had the old and the doubled
+      // buffer alive at once: the peak memory of a sphere bed).
+      auto ensure_room = [&](std::size_t need) {
+        if (found.size() >= need) return;
+        found.reserve(need);
+        found.resize(need);
+        found_at.reserve(need);
+        found_at.resize(need);
+      };
+      const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
+      ensure_room(pcontacts_.size() / team + pcontacts_.size() / (8 * team) + 64);
       std::size_t n_found = 0;
       // Static, not dynamic: each thread then takes the same groups (and so mostly the same
       // bodies, which are sorted spatially) at every step, and their data stays in its core's
@@ -1078,10 +1089,7 @@ void Simulation::compute_particle_forces() {
           s.kin.dt = dt;
           s.lever_a = (s.point - xa).norm();
           s.lever_b = (s.point - xb).norm();
-          if (n_found == found.size()) {
-            found.resize(2 * n_found + 256);
-            found_at.resize(found.size());
-          }
+          if (n_found == found.size()) ensure_room(n_found + n_found / 4 + 64);
           found_at[n_found] = {g, cand_[c].sphere_a, cand_[c].sphere_b};
           found[n_found] = s;
           ++n_found;
@@ -1123,7 +1131,11 @@ void Simulation::compute_particle_forces() {
 #pragma omp single
       {
         for (int g = 0; g < ngroups; ++g) new_start[g + 1] = new_start[g] + group_count_[g];
-        pcontacts_next_.resize(new_start[ngroups]);
+        // Grown by an eighth when short, not doubled as resize would (two lists of ~136 bytes
+        // per contact: a doubling was the peak memory of a bed of single spheres).
+        const std::size_t n_new = static_cast<std::size_t>(new_start[ngroups]);
+        if (pcontacts_next_.capacity() < n_new) pcontacts_next_.reserve(n_new + n_new / 8 + 16);
+        pcontacts_next_.resize(n_new);
       }  // implicit barrier: the layout is known to all
       std::vector<ContactHistory*> hist;
       for (std::size_t q0 = 0; q0 < n_found;) {
