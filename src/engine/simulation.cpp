@@ -1007,8 +1007,15 @@ constexpr int kPrefetchGroups = 8;
 }
 
 // Where a touching sub-contact found by the geometry pass belongs, and its two spheres (kept
-// here: by the law pass the candidate's record has left the cache). Its SubContact is kept in
-// a parallel array, so that a group's sub-contacts reach the law without another copy.
+// here: by the law pass the candidate's record has left the cache). Its geometry is kept in a
+// parallel array, as compact as it can be (the buffer runs through all the groups between the
+// two passes, so it leaves the cache): the law pass adds the motion from its bodies' records,
+// which it reads anyway, into a small per-group buffer.
+struct TouchingGeometry {
+  Vec3 normal, point;
+  double overlap, r_eff;
+};
+
 struct TouchingAt {
   int group, sphere_a, sphere_b;
 };
@@ -1042,7 +1049,8 @@ void Simulation::compute_particle_forces() {
     using Kernel = decltype(kernel);
     maybe_parallel(ngroups >= 256, [&] {
       static thread_local std::vector<TouchingAt> found_at;
-      static thread_local std::vector<SubContact> found;
+      static thread_local std::vector<TouchingGeometry> found;
+      static thread_local std::vector<SubContact> sub_buf;
       // Filled by index, grown by hand and never shrunk: a push_back per sub-contact was not
       // inlined in this large function (a call each, ~3 % of a dense step). Sized from the last
       // step's contacts and grown by a quarter, not doubled (which had the old and the doubled
@@ -1079,19 +1087,11 @@ void Simulation::compute_particle_forces() {
         const double moved = body_moved_[a] + body_moved_[b] + kGapRoundOff;
         if (!was_active && (group_min_gap_[g] > moved || (xa - xb).squaredNorm() >= group_reach2_[g])) continue;
         const int c0 = pair_group_start_[g], c1 = pair_group_start_[g + 1];
-        const Vec3& wa = omega_[a];
-        const Vec3& wb = omega_[b];
-        const Vec3& va = bodies_.velocity[a];
-        const Vec3& vb = bodies_.velocity[b];
         int count = 0;
-        auto accept = [&](int c, SubContact& s) [[gnu::always_inline]] {
-          s.kin.v_rel = (va + cross(wa, s.point - xa)) - (vb + cross(wb, s.point - xb));
-          s.kin.dt = dt;
-          s.lever_a = (s.point - xa).norm();
-          s.lever_b = (s.point - xb).norm();
+        auto accept = [&](int c, const SubContact& s) [[gnu::always_inline]] {
           if (n_found == found.size()) ensure_room(n_found + n_found / 4 + 64);
           found_at[n_found] = {g, cand_[c].sphere_a, cand_[c].sphere_b};
-          found[n_found] = s;
+          found[n_found] = {s.kin.normal, s.point, s.kin.overlap, s.kin.r_eff};
           ++n_found;
           ++count;
         };
@@ -1147,6 +1147,13 @@ void Simulation::compute_particle_forces() {
         const Vec3& xb = bodies_.position[b];
         const double ma = bodies_.mass[a], mb = bodies_.mass[b];
         const double m_eff = ma * mb / (ma + mb);
+        const Vec3& wa = omega_[a];
+        const Vec3& wb = omega_[b];
+        const Vec3& va = bodies_.velocity[a];
+        const Vec3& vb = bodies_.velocity[b];
+        const std::size_t n_sub = q1 - q0;
+        if (sub_buf.size() < n_sub) sub_buf.resize(n_sub);
+        SubContact* sub = sub_buf.data();
         hist.clear();
         int old = group_active_start_[g];
         const int old_end = group_active_start_[g + 1];
@@ -1161,16 +1168,24 @@ void Simulation::compute_particle_forces() {
           pc.touching = true;
           while (old < old_end && pcontacts_[old].key < pc.key) ++old;
           pc.history = old < old_end && pcontacts_[old].key == pc.key ? pcontacts_[old].history : ContactHistory{};
-          pc.overlap = found[q].kin.overlap;
-          pc.point = found[q].point;
-          found[q].kin.m_eff = m_eff;
+          const TouchingGeometry& tg = found[q];
+          pc.overlap = tg.overlap;
+          pc.point = tg.point;
+          SubContact& s = sub[q - q0];
+          s.kin.overlap = tg.overlap;
+          s.kin.normal = tg.normal;
+          s.kin.r_eff = tg.r_eff;
+          s.kin.m_eff = m_eff;
+          s.kin.dt = dt;
+          s.point = tg.point;
+          s.kin.v_rel = (va + cross(wa, tg.point - xa)) - (vb + cross(wb, tg.point - xb));
+          s.lever_a = (tg.point - xa).norm();
+          s.lever_b = (tg.point - xb).norm();
           hist.push_back(&pc.history);
         }
         const int mat_a = templates_[bodies_.template_index[a]].material;
         const int mat_b = templates_[bodies_.template_index[b]].material;
         const PairParameters& pp = pair_params_[mat_a * nm + mat_b];
-        SubContact* sub = found.data() + q0;
-        const std::size_t n_sub = q1 - q0;
         for (std::size_t q = 0; q < n_sub; ++q) sub[q].stiff = Kernel::stiffness(pp, sub[q].kin);
         double i_roll = 0;
         if constexpr (Kernel::needs_rolling_inertia) {
@@ -1179,7 +1194,7 @@ void Simulation::compute_particle_forces() {
           i_roll = ia * ib / (ia + ib);
         }
         Vec3 f_sum = Vec3::Zero(), ta_sum = Vec3::Zero(), tb_sum = Vec3::Zero();
-        Kernel::group(pp, sub, hist.data(), n_sub, settings_.contact, omega_[a], omega_[b], spin_axis_[a],
+        Kernel::group(pp, sub, hist.data(), n_sub, settings_.contact, wa, wb, spin_axis_[a],
                       spin_axis_[b], i_roll,
                       [&](std::size_t q, const Vec3& f, const contact::RollingTorque& rt) {
                         pcontacts_next_[new_start[g] + static_cast<int>(q)].force = f;
