@@ -472,7 +472,7 @@ void Simulation::run_until(double t_end) {
 bool Simulation::update_motion_bounds() {
   const std::size_t ns = spheres_.size(), nb = bodies_.size();
   if (ref_sphere_pos_.size() != ns || body_moved_.size() != nb) return true;
-  // body_moved_ is this step's, from update_sphere_positions. The largest of the roots is the root of the largest square (sqrt is monotonic).
+  // body_moved_ is this step's, from update_sphere_positions.
   double max_sphere = 0;
   for (double m : body_moved_) max_sphere = std::max(max_sphere, m);
   // Walls: how far any point of a moving group may have travelled since the rebuild.
@@ -624,7 +624,8 @@ void Simulation::rebuild_neighbours() {
       std::vector<int> fill(cell_start.begin(), cell_start.end() - 1);
       for (std::size_t k = 0; k < ns; ++k) cell_items[fill[cell_of[k]]++] = static_cast<int>(k);
     }
-    // Per body: the candidate sphere pairs with bodies of higher slot, in key order.
+    // Per body: the candidate sphere pairs with bodies of higher slot, pairs in key order and
+    // each pair's candidates by gap (candidate_order).
     std::vector<std::vector<Candidate>> per_body(nb);
     maybe_parallel(nb >= kParallelMin / 8, [&] {
       std::vector<Candidate> local;
@@ -1087,15 +1088,13 @@ void Simulation::compute_particle_forces() {
         const double moved = body_moved_[a] + body_moved_[b] + kGapRoundOff;
         if (!was_active && (group_min_gap_[g] > moved || (xa - xb).squaredNorm() >= group_reach2_[g])) continue;
         const int c0 = pair_group_start_[g], c1 = pair_group_start_[g + 1];
-        int count = 0;
-        auto accept = [&](int c, const SubContact& s) [[gnu::always_inline]] {
+        const std::size_t first_found = n_found;
+        auto accept = [&](int c, const TouchingGeometry& tg) [[gnu::always_inline]] {
           if (n_found == found.size()) ensure_room(n_found + n_found / 4 + 64);
           found_at[n_found] = {g, cand_[c].sphere_a, cand_[c].sphere_b};
-          found[n_found] = {s.kin.normal, s.point, s.kin.overlap, s.kin.r_eff};
+          found[n_found] = tg;
           ++n_found;
-          ++count;
         };
-        const std::size_t first_found = n_found;
         if (group_spheres_[g]) {
           for (int c = c0; c < c1; ++c) {
             if (cand_[c].gap > moved) break;  // and so are the rest (gap order)
@@ -1104,19 +1103,19 @@ void Simulation::compute_particle_forces() {
             const double ra = sphere_rad[ka], rb = sphere_rad[kb];
             const double dist2 = d.squaredNorm(), reach = ra + rb;
             if (dist2 >= reach * reach || dist2 == 0.0) continue;
-            SubContact s;
+            TouchingGeometry tg;
             const double dist = std::sqrt(dist2);
-            s.kin.overlap = reach - dist;
-            s.kin.normal = d / dist;
-            s.point = sphere_pos[kb] + (rb - 0.5 * s.kin.overlap) * s.kin.normal;
-            s.kin.r_eff = ra * rb / reach;
-            accept(c, s);
+            tg.overlap = reach - dist;
+            tg.normal = d / dist;
+            tg.point = sphere_pos[kb] + (rb - 0.5 * tg.overlap) * tg.normal;
+            tg.r_eff = ra * rb / reach;
+            accept(c, tg);
           }
         } else {
           for (int c = c0; c < c1; ++c) {
             if (cand_[c].gap > moved) break;
-            SubContact s;
-            if (contact_geometry(g, c, s.kin.overlap, s.kin.normal, s.point, s.kin.r_eff)) accept(c, s);
+            TouchingGeometry tg;
+            if (contact_geometry(g, c, tg.overlap, tg.normal, tg.point, tg.r_eff)) accept(c, tg);
           }
         }
         // Back to key order (the active list's order, which the history merge below needs);
@@ -1126,7 +1125,7 @@ void Simulation::compute_particle_forces() {
             std::swap(found_at[r], found_at[r - 1]);
             std::swap(found[r], found[r - 1]);
           }
-        group_count_[g] = count;
+        group_count_[g] = static_cast<int>(n_found - first_found);
       }
 #pragma omp single
       {
