@@ -8,14 +8,19 @@
 
 namespace soydem::engine {
 
+// The series for |x| < 1e-3 (next terms: x^7/5040 and x^8/40320, below 1e-24 relative), with
+// products by the reciprocals, not divisions (a division costs ~10 multiplications).
+[[gnu::always_inline]] inline void sin_cos_series(double x, double& s, double& c) {
+  const double x2 = x * x;
+  s = x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0)));
+  c = 1.0 - 0.5 * x2 * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0)));
+}
+
 // sin and cos of x; the per-step rotation angles are tiny, where a short series is exact to
 // round-off and several times cheaper than the library call.
 inline void sin_cos(double x, double& s, double& c) {
   if (std::abs(x) < 1e-3) {
-    const double x2 = x * x;  // next terms: x^7/5040 and x^8/40320, below 1e-24 relative
-    // Products with the reciprocals, not divisions (a division costs ~10 multiplications).
-    s = x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0)));
-    c = 1.0 - 0.5 * x2 * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0)));
+    sin_cos_series(x, s, c);
   } else {
     s = std::sin(x);
     c = std::cos(x);
@@ -41,11 +46,9 @@ template <int K, int N>
   double hs[N], hc[N];
   bool all_small = true;
   for (int l = 0; l < N; ++l) {
-    // sin and cos of the half angle by the series of sin_cos (branch-free over the lanes).
+    // sin and cos of the half angle by sin_cos's series, branch-free over the lanes.
     const double x = 0.5 * (h * b.pi[K][l] * b.inv[K][l]);
-    const double x2 = x * x;
-    hs[l] = x * (1.0 - x2 * (1.0 / 6.0) * (1.0 - x2 * (1.0 / 20.0)));
-    hc[l] = 1.0 - 0.5 * x2 * (1.0 - x2 * (1.0 / 12.0) * (1.0 - x2 * (1.0 / 30.0)));
+    sin_cos_series(x, hs[l], hc[l]);
     all_small = all_small && std::abs(x) < 1e-3;
   }
   if (!all_small)
