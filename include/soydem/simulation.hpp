@@ -218,7 +218,7 @@ class Simulation {
   bool update_motion_bounds();  // fills body_moved_/wall_moved_; true when the skin is used up
   void rebuild_neighbours();
   void index_contacts();
-  void order_candidates_by_gap();
+  void put_restored_lists_in_order();
   void spatial_sort();
   void update_walls();
   void compute_particle_forces();

@@ -262,7 +262,7 @@ void Simulation::restore_state(std::string_view bytes) {
       cand_gap.size() != cand_key.size())
     bad("candidate arrays");
   // Body pairs in key order, each pair's candidates distinct (in gap order, which
-  // index_contacts() restores if a state of an older version was in key order).
+  // put_restored_lists_in_order() restores if a state of an older version was in key order).
   std::size_t pair_start = 0;
   for (std::size_t c = 0; c < cand_key.size(); ++c) {
     check_sphere(cand_a[c]);
@@ -334,6 +334,7 @@ void Simulation::restore_state(std::string_view bytes) {
     walls_[g].force = wforce[g];
     walls_[g].torque = wtorque[g];
   }
+  s.put_restored_lists_in_order();
   s.index_contacts();
 }
 

@@ -766,36 +766,31 @@ void Simulation::rebuild_neighbours() {
   for (std::size_t g = 0; g < walls_.size(); ++g) ref_wall_pose_[g] = walls_[g].pose;
 }
 
-// The force pass relies on each group's candidates being in gap order (candidate_order). The
-// neighbour build makes them so; a state restored from a checkpoint written before that order
-// existed is put in it here.
-void Simulation::order_candidates_by_gap() {
-  const std::size_t ng = pair_group_start_.size() - 1;
-  std::vector<Candidate> buf;
-  for (std::size_t g = 0; g < ng; ++g) {
-    const int c0 = pair_group_start_[g], c1 = pair_group_start_[g + 1];
-    if (std::is_sorted(cand_.begin() + c0, cand_.begin() + c1, [](const auto& x, const auto& y) { return x.gap < y.gap; }))
-      continue;
-    buf.clear();
-    std::vector<double> warm(cand_warm_.begin() + c0, cand_warm_.begin() + c1);
-    for (int c = c0; c < c1; ++c) buf.push_back({cand_key_[c], cand_[c].sphere_a, cand_[c].sphere_b, cand_[c].gap});
-    std::vector<int> perm(buf.size());
-    for (std::size_t q = 0; q < perm.size(); ++q) perm[q] = static_cast<int>(q);
-    std::sort(perm.begin(), perm.end(), [&](int x, int y) { return candidate_order(buf[x], buf[y]); });
-    for (std::size_t q = 0; q < perm.size(); ++q) {
-      const Candidate& cd = buf[perm[q]];
-      const int c = c0 + static_cast<int>(q);
+// The force pass needs each body pair's candidates in gap order (candidate_order), and the wall
+// pass the wall contacts in wall_less order; the neighbour build and the force passes keep both.
+// A state restored from a checkpoint of a version that kept other orders is put in them here.
+void Simulation::put_restored_lists_in_order() {
+  if (!std::is_sorted(wcontacts_.begin(), wcontacts_.end(), wall_less))
+    std::sort(wcontacts_.begin(), wcontacts_.end(), wall_less);
+  std::vector<std::pair<Candidate, double>> pair_cands;  // with the warm start
+  for (std::size_t c0 = 0, c1 = 0; c0 < cand_key_.size(); c0 = c1) {
+    c1 = c0 + 1;
+    while (c1 < cand_key_.size() && (cand_key_[c1] >> 16) == (cand_key_[c0] >> 16)) ++c1;
+    pair_cands.clear();
+    for (std::size_t c = c0; c < c1; ++c)
+      pair_cands.push_back({{cand_key_[c], cand_[c].sphere_a, cand_[c].sphere_b, cand_[c].gap}, cand_warm_[c]});
+    std::sort(pair_cands.begin(), pair_cands.end(),
+              [](const auto& x, const auto& y) { return candidate_order(x.first, y.first); });
+    for (std::size_t c = c0; c < c1; ++c) {
+      const Candidate& cd = pair_cands[c - c0].first;
       cand_key_[c] = cd.key;
       cand_[c] = {cd.sphere_a, cd.sphere_b, cd.gap};
-      cand_warm_[c] = warm[perm[q]];
+      cand_warm_[c] = pair_cands[c - c0].second;
     }
   }
 }
 
 void Simulation::index_contacts() {
-  // A state restored from a checkpoint of a version with another wall-contact order.
-  if (!std::is_sorted(wcontacts_.begin(), wcontacts_.end(), wall_less))
-    std::sort(wcontacts_.begin(), wcontacts_.end(), wall_less);
   const std::size_t nc = cand_key_.size(), nb = bodies_.size();
   if (cand_warm_.size() != nc) cand_warm_.assign(nc, -1.0);
   // Without known gaps every candidate is looked at.
@@ -809,7 +804,6 @@ void Simulation::index_contacts() {
     if (c == 0 || (cand_key_[c] >> 16) != (cand_key_[c - 1] >> 16)) pair_group_start_.push_back(static_cast<int>(c));
   pair_group_start_.push_back(static_cast<int>(nc));
   const std::size_t ng = pair_group_start_.size() - 1;
-  order_candidates_by_gap();
   group_body_a_.resize(ng);
   group_body_b_.resize(ng);
   group_reach2_.resize(ng);
