@@ -71,7 +71,6 @@ struct ParticleContact {
   int sphere_a = 0, sphere_b = 0;
   int body_a = 0, body_b = 0;
   ContactHistory history;
-  bool touching = true;    // always true in particle_contacts(); kept for readers that filter
   // Force on a at the last evaluation (b gets the opposite), contact point and overlap.
   Vec3 force{Vec3::Zero()};
   Vec3 point{Vec3::Zero()};
@@ -189,8 +188,13 @@ class Simulation {
   std::vector<int> group_body_a_, group_body_b_;
   std::vector<double> group_reach2_;        // (bounding radius a + b)^2: farther apart, nothing touches
   std::vector<std::uint8_t> group_spheres_; // both bodies are sphere clumps (closed-form contacts)
-  std::vector<int> group_active_start_, group_count_;
-  std::vector<Vec3> group_force_, group_torque_a_, group_torque_b_;  // group totals on a (b: -force)
+  std::vector<int> group_active_start_;
+  // A touching group's totals on a (b gets -force), at the index of its first active contact:
+  // only touching groups have one, in the order the gather reads them.
+  struct GroupTotals {
+    Vec3 force{Vec3::Zero()}, torque_a{Vec3::Zero()}, torque_b{Vec3::Zero()};
+  };
+  std::vector<GroupTotals> group_totals_;
   std::vector<int> body_group_start_, body_group_list_;  // CSR: groups of each body (2g: as a, 2g+1: as b)
   std::vector<Vec3> omega_;                 // world angular velocity of each body, this step
   std::vector<Vec3> spin_axis_;             // omega_ / |omega_| (zero when not rotating)

@@ -36,7 +36,8 @@ void fields(auto& ar, RecordOf<BodyArrays> auto& b) {
 }
 void fields(auto& ar, RecordOf<SphereArrays> auto& s) { ar(s.body, s.offset, s.radius, s.position); }
 void fields(auto& ar, RecordOf<ParticleContact> auto& c) {
-  ar(c.key, c.sphere_a, c.sphere_b, c.body_a, c.body_b, c.history, c.touching, c.force, c.point, c.overlap);
+  bool touching = true;  // a flag of format 2, always true (every listed contact touches); read and dropped
+  ar(c.key, c.sphere_a, c.sphere_b, c.body_a, c.body_b, c.history, touching, c.force, c.point, c.overlap);
 }
 void fields(auto& ar, RecordOf<WallContactState> auto& c) {
   ar(c.body, c.sphere, c.group, c.shape, c.feature, c.history, c.force, c.torque, c.point, c.overlap);

@@ -455,7 +455,6 @@ std::string Runner::find_blowup(bool check_overlaps) const {
                        1e3 * overlap, 100 * overlap / r, whose, 100 * opt_.max_overlap_fraction);
   };
   for (const auto& c : sim.particle_contacts()) {
-    if (!c.touching) continue;
     const double r = overlap_scale(sim, c);
     if (c.overlap <= opt_.max_overlap_fraction * r) continue;
     return fmt::format("{} and {} overlap by {}. {}", at(c.body_a, "bodies"), b.id[c.body_b],
@@ -585,7 +584,6 @@ void Runner::check_initial_overlaps() const {
   double worst = 0;
   const ParticleContact* worst_c = nullptr;
   for (const auto& c : sim.particle_contacts()) {
-    if (!c.touching) continue;
     const double f = c.overlap / overlap_scale(sim, c);
     if (f <= opt_.max_initial_overlap) continue;
     ++count;
@@ -981,8 +979,7 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
     if (cont) {
       const BodyArrays& b = sim.bodies();
       for (const auto& c : sim.particle_contacts()) {
-        if (!c.touching) continue;
-        impl_->contacts->row({t, "particle", static_cast<long long>(b.id[c.body_a]),
+            impl_->contacts->row({t, "particle", static_cast<long long>(b.id[c.body_a]),
                               static_cast<long long>(b.id[c.body_b]), c.sphere_a - b.first_sphere[c.body_a],
                               c.sphere_b - b.first_sphere[c.body_b], c.overlap, c.force.x(), c.force.y(), c.force.z(),
                               c.point.x(), c.point.y(), c.point.z()});

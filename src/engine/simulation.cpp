@@ -426,9 +426,15 @@ void Simulation::update_sphere_positions() {
   // positions, while they are in registers (update_motion_bounds uses it; a rebuild resets it).
   const bool track = ref_sphere_pos_.size() == spheres_.size();
   body_moved_.resize(n);
+  // The angular velocities for the force passes too, while the rotation is in registers
+  // (a pass of its own re-read the matrices and momenta of every body).
+  omega_.resize(n);
+  spin_axis_.resize(n);
   parallel_for(n, kParallelMin, [&](std::size_t i) {
     const Mat3 r = bodies_.orientation[i].toRotationMatrix();
     body_rotation_[i] = r;
+    omega_[i] = r * bodies_.inv_inertia[i].cwiseProduct(bodies_.angular_momentum_body[i]);
+    spin_axis_[i] = contact::spin_axis(omega_[i]);
     const Vec3& x = bodies_.position[i];
     double d2 = 0;
     for (int k = bodies_.first_sphere[i]; k < bodies_.first_sphere[i + 1]; ++k) {
@@ -808,12 +814,9 @@ void Simulation::index_contacts() {
   group_body_b_.resize(ng);
   group_reach2_.resize(ng);
   group_spheres_.resize(ng);
-  group_count_.assign(ng, 0);
   group_min_gap_.resize(ng);
   group_active_start_.assign(ng + 1, 0);
-  group_force_.assign(ng, Vec3::Zero());
-  group_torque_a_.assign(ng, Vec3::Zero());
-  group_torque_b_.assign(ng, Vec3::Zero());
+  group_totals_.assign(pcontacts_.size(), GroupTotals{});
   body_group_start_.assign(nb + 1, 0);
   // Active contacts belong to the group of their body pair (both lists are sorted by key);
   // an active contact without a candidate cannot happen (touching implies within reach), and
@@ -833,10 +836,9 @@ void Simulation::index_contacts() {
     while (o < pcontacts_.size() && (pcontacts_[o].key >> 16) < pair) ++o;
     group_active_start_[g] = static_cast<int>(o);
     while (o < pcontacts_.size() && (pcontacts_[o].key >> 16) == pair) {
-      group_force_[g] += pcontacts_[o].force;  // until the next evaluation
+      group_totals_[group_active_start_[g]].force += pcontacts_[o].force;  // until the next evaluation
       ++o;
     }
-    group_count_[g] = static_cast<int>(o) - group_active_start_[g];
     ++body_group_start_[a + 1];
     ++body_group_start_[b + 1];
   }
@@ -1016,15 +1018,7 @@ struct TouchingAt {
 };
 
 void Simulation::compute_particle_forces() {
-  // Angular velocities once per step, for this and compute_wall_forces (called after it).
-  const std::size_t nb = bodies_.size();
-  omega_.resize(nb);
-  spin_axis_.resize(nb);
-  parallel_for(nb, kParallelMin, [&](std::size_t i) {
-    omega_[i] = body_rotation_[i] * bodies_.inv_inertia[i].cwiseProduct(bodies_.angular_momentum_body[i]);
-    spin_axis_[i] = contact::spin_axis(omega_[i]);
-  });
-
+  // omega_ and spin_axis_ are this step's, from update_sphere_positions.
   // Two passes in one parallel region. Geometry: every group's candidates, the touching ones
   // kept in the thread's own list. Then the new active list's layout (a prefix sum over the
   // groups' counts), and the law evaluation of each thread's own list, writing each contact to
@@ -1068,15 +1062,13 @@ void Simulation::compute_particle_forces() {
       for (int g = 0; g < ngroups; ++g) {
         // A touching group's candidates lie far apart in the candidate arrays: ask for the
         // first lines of one a few groups ahead while this one is worked on.
-        if (g + kPrefetchGroups < ngroups && group_count_[g + kPrefetchGroups] > 0) {
-          const int cp = pair_group_start_[g + kPrefetchGroups];
-          __builtin_prefetch(&cand_[cp]);
-        }
+        const int ahead = g + kPrefetchGroups;
+        if (ahead < ngroups && group_active_start_[ahead + 1] > group_active_start_[ahead])
+          __builtin_prefetch(&cand_[pair_group_start_[ahead]]);
         const int a = group_body_a_[g], b = group_body_b_[g];
         const Vec3& xa = bodies_.position[a];
         const Vec3& xb = bodies_.position[b];
-        const bool was_active = group_count_[g] > 0;
-        group_count_[g] = 0;
+        const bool was_active = group_active_start_[g + 1] > group_active_start_[g];
         // Nothing touched before and the closest pair's gap is wider than the two bodies have
         // moved, or their bounding spheres are apart: no contact of the pair can touch.
         const double moved = body_moved_[a] + body_moved_[b] + kGapRoundOff;
@@ -1119,16 +1111,18 @@ void Simulation::compute_particle_forces() {
             std::swap(found_at[r], found_at[r - 1]);
             std::swap(found[r], found[r - 1]);
           }
-        group_count_[g] = static_cast<int>(n_found - first_found);
+        new_start[g + 1] = static_cast<int>(n_found - first_found);  // this group's count, summed below
       }
 #pragma omp single
       {
-        for (int g = 0; g < ngroups; ++g) new_start[g + 1] = new_start[g] + group_count_[g];
+        for (int g = 0; g < ngroups; ++g) new_start[g + 1] += new_start[g];
         // Grown by an eighth when short, not doubled as resize would (two lists of ~136 bytes
         // per contact: a doubling was the peak memory of a bed of single spheres).
         const std::size_t n_new = static_cast<std::size_t>(new_start[ngroups]);
         if (pcontacts_next_.capacity() < n_new) pcontacts_next_.reserve(n_new + n_new / 8 + 16);
         pcontacts_next_.resize(n_new);
+        if (group_totals_.capacity() < n_new) group_totals_.reserve(n_new + n_new / 8 + 16);
+        group_totals_.resize(n_new);
       }  // implicit barrier: the layout is known to all
       std::vector<ContactHistory*> hist;
       for (std::size_t q0 = 0; q0 < n_found;) {
@@ -1158,7 +1152,6 @@ void Simulation::compute_particle_forces() {
           pc.key = pair_key(a, b, pc.sphere_a - bodies_.first_sphere[a], pc.sphere_b - bodies_.first_sphere[b]);
           pc.body_a = a;
           pc.body_b = b;
-          pc.touching = true;
           while (old < old_end && pcontacts_[old].key < pc.key) ++old;
           pc.history = old < old_end && pcontacts_[old].key == pc.key ? pcontacts_[old].history : ContactHistory{};
           const TouchingGeometry& tg = found[q];
@@ -1195,9 +1188,7 @@ void Simulation::compute_particle_forces() {
                         ta_sum += cross(sub[q].point - xa, f) + rt.on_a;
                         tb_sum += cross(sub[q].point - xb, -f) + rt.on_b;
                       });
-        group_force_[g] = f_sum;
-        group_torque_a_[g] = ta_sum;
-        group_torque_b_[g] = tb_sum;
+        group_totals_[new_start[g]] = {f_sum, ta_sum, tb_sum};
         q0 = q1;
       }
     });
@@ -1353,13 +1344,15 @@ void Simulation::gather_forces() {
     for (int q = body_group_start_[i]; q < body_group_start_[i + 1]; ++q) {
       const int e = body_group_list_[q];
       const int grp = e >> 1;
-      if (group_count_[grp] == 0) continue;
+      const int slot = group_active_start_[grp];
+      if (group_active_start_[grp + 1] == slot) continue;  // nothing touches
+      const GroupTotals& tot = group_totals_[slot];
       if ((e & 1) == 0) {
-        f += group_force_[grp];
-        t += group_torque_a_[grp];
+        f += tot.force;
+        t += tot.torque_a;
       } else {
-        f -= group_force_[grp];
-        t += group_torque_b_[grp];
+        f -= tot.force;
+        t += tot.torque_b;
       }
     }
     for (int q = wall_body_start_[i]; q < wall_body_start_[i + 1]; ++q) {

@@ -43,10 +43,10 @@ inline void contact_state(const Simulation& sim, Vec3& force, double& overlap) {
   overlap = 0;
   const int slot = static_cast<int>(sim.slot_of(0));
   for (const auto& c : sim.particle_contacts())
-    if (c.touching && c.body_a == slot) {
+    if (c.body_a == slot) {
       force += c.force;
       overlap = std::max(overlap, c.overlap);
-    } else if (c.touching && c.body_b == slot) {
+    } else if (c.body_b == slot) {
       force -= c.force;
       overlap = std::max(overlap, c.overlap);
     }

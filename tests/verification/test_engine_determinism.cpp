@@ -77,7 +77,7 @@ State run_pile(int n_spheres, int n_clumps, int threads, int steps) {
     st.orientation.push_back(sim.bodies().orientation[k]);
   }
   st.touching = sim.touching_contact_count();
-  for (const auto& c : sim.particle_contacts()) st.particle_touching += c.touching ? 1 : 0;
+  st.particle_touching = sim.particle_contacts().size();
   return st;
 }
 

@@ -36,7 +36,7 @@ Energies energies(const Simulation& sim) {
   for (std::size_t i = 0; i < sim.bodies().size(); ++i) e.potential -= sim.bodies().mass[i] * g.dot(sim.bodies().position[i]);
   const double es_pp = e_star(kE, kNu, kE, kNu), es_pw = e_star(kE, kNu, 1e13, kNu);
   for (const auto& c : sim.particle_contacts())
-    if (c.touching) e.elastic += 8.0 / 15.0 * es_pp * std::sqrt(kR / 2) * std::pow(c.overlap, 2.5);
+    e.elastic += 8.0 / 15.0 * es_pp * std::sqrt(kR / 2) * std::pow(c.overlap, 2.5);
   for (const auto& c : sim.wall_contacts()) e.elastic += 8.0 / 15.0 * es_pw * std::sqrt(kR) * std::pow(c.overlap, 2.5);
   return e;
 }
