@@ -187,6 +187,7 @@ State settle(const Options& o) {
 // x into a box `tile` times as long, and lets the joined bed settle again for resettle_time (the
 // faces that were against the inner walls now lean on each other).
 State get_state(const Options& o);
+bool g_settled_here = false;  // a state was settled or tiled in this process: its peak memory hides the timed runs'
 
 State tile_bed(const Options& o) {
   if (o.clumps % o.tile != 0)
@@ -226,6 +227,7 @@ State get_state(const Options& o) {
       fmt::print(stderr, "no cached settled state {}: {} (once)\n", cf, o.tile > 1 ? "tiling" : "settling");
       st = o.tile > 1 ? tile_bed(o) : settle(o);
       save(st, cf);
+      g_settled_here = true;
     }
   }
   const double hx = o.box_half_x();
@@ -337,6 +339,7 @@ double median(std::vector<double> v) {
 int scaling(const Options& o) {
   if (o.repeat < 1) throw Error("--repeat must be at least 1");
   for (const auto& p : kScalePoints) run_child(o, p, 0, true);  // settle / tile once, untimed
+  if (o.prepare_only) return 0;
   const double load0 = load_average();
   std::vector<std::vector<nlohmann::json>> runs(std::size(kScalePoints));
   std::vector<int> steps;
@@ -497,10 +500,15 @@ int main(int argc, char** argv) {
     if (!o.json && !res.empty()) {
       const double spheres = o.clumps * (res[0].sphere_steps_per_s / res[0].particle_steps_per_s);
       const double rss = peak_rss_bytes();
-      fmt::print("peak resident memory {:.1f} MB ({:.1f} MB the program's own, {:.1f} MB at its start): {:.2f} KB per "
-                 "particle, {:.3f} KB per sphere above the program's own\n",
-                 rss / 1e6, rss_program / 1e6, rss_start / 1e6, (rss - rss_program) / 1024.0 / o.clumps,
-                 (rss - rss_program) / 1024.0 / spheres);
+      if (g_settled_here)
+        fmt::print("peak resident memory {:.1f} MB, that of settling the bed in this run: run again (from the cached "
+                   "state) for the memory of the timed runs\n",
+                   rss / 1e6);
+      else
+        fmt::print("peak resident memory {:.1f} MB ({:.1f} MB the program's own, {:.1f} MB at its start): {:.2f} KB per "
+                   "particle, {:.3f} KB per sphere above the program's own\n",
+                   rss / 1e6, rss_program / 1e6, rss_start / 1e6, (rss - rss_program) / 1024.0 / o.clumps,
+                   (rss - rss_program) / 1024.0 / spheres);
     }
     if (o.json) {
       nlohmann::json j;
@@ -529,6 +537,7 @@ int main(int argc, char** argv) {
         j["soydem_kinetic_energy_J"] = res.back().kinetic_energy;
       }
       j["soydem_peak_rss_bytes"] = peak_rss_bytes();
+      j["soydem_peak_rss_is_settling"] = g_settled_here;  // true: the settling's peak, not the timed runs' 
       j["soydem_rss_before_simulation_bytes"] = rss_program;  // code paged in, settled state read
       j["soydem_rss_at_program_start_bytes"] = rss_start;
       fmt::print("{}\n", j.dump(2));

@@ -177,7 +177,7 @@ class Simulation {
     double gap;  // see cand gaps below
   };
   std::vector<CandidatePair> cand_;
-  std::vector<double> cand_warm_;           // ellipsoid pairs: Perram-Wertheim parameter of the last step
+  std::vector<double> cand_warm_;           // ellipsoid pairs: Perram-Wertheim parameter of the last step (empty without ellipsoids)
   // Gaps at the last neighbour build (bounding spheres for ellipsoids). Two spheres close a gap
   // by at most the sum of their displacements since then, so a candidate (or a whole group, by
   // its smallest gap) farther apart than its bodies have moved cannot touch and is not looked at.
@@ -204,7 +204,7 @@ class Simulation {
   std::vector<int> wall_group_start_;      // wall contacts of one (body, group)
   std::vector<int> wall_body_start_;       // wall contacts of each body (they are sorted by body)
   std::vector<std::array<int, 3>> wall_candidates_;  // (sphere, group, shape) near each other
-  std::vector<Vec3> ref_sphere_pos_, ref_body_pos_;  // positions at the last rebuild
+  std::vector<Vec3> ref_sphere_pos_;        // sphere positions at the last rebuild
   std::vector<Pose> ref_wall_pose_;
   std::vector<PairParameters> pair_params_;  // per material pair, derived once
   TimeStepInfo dt_info_;
@@ -213,6 +213,7 @@ class Simulation {
   std::int64_t step_ = 0, rebuilds_ = 0, next_id_ = 0;
   bool prepared_ = false, need_rebuild_ = true;
 
+  bool has_ellipsoids() const;  // any template is an ellipsoid
   bool is_ellipsoid(std::size_t slot) const;
   Ellipsoid world_ellipsoid(std::size_t slot) const;
   void query_wall(std::size_t body, int sphere, const WallGroup& w, const WallShape& shape, double margin,

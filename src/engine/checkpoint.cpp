@@ -177,7 +177,8 @@ void Simulation::save_state(std::string& bytes) const {
     o(cand_key_, cand_a, cand_b, cand_warm_, cand_gap);
   }
   o(wcontacts_, wall_group_start_, wall_candidates_, wall_cand_gap_);
-  o(ref_sphere_pos_, ref_body_pos_, ref_wall_pose_);
+  const std::vector<Vec3> unused_ref_body;  // format 2 kept an (always empty) array here
+  o(ref_sphere_pos_, unused_ref_body, ref_wall_pose_);
   for (const auto& w : walls_) o(w.pose, w.force, w.torque);
 }
 
@@ -259,8 +260,8 @@ void Simulation::restore_state(std::string_view bytes) {
   std::vector<int> cand_a, cand_b;
   std::vector<double> cand_warm, cand_gap;
   in(cand_key, cand_a, cand_b, cand_warm, cand_gap);
-  if (cand_a.size() != cand_key.size() || cand_b.size() != cand_key.size() || cand_warm.size() != cand_key.size() ||
-      cand_gap.size() != cand_key.size())
+  if (cand_a.size() != cand_key.size() || cand_b.size() != cand_key.size() ||
+      (cand_warm.size() != cand_key.size() && !cand_warm.empty()) || cand_gap.size() != cand_key.size())
     bad("candidate arrays");
   // Body pairs in key order, each pair's candidates distinct (in gap order, which
   // put_restored_lists_in_order() restores if a state of an older version was in key order).
@@ -281,7 +282,7 @@ void Simulation::restore_state(std::string_view bytes) {
   std::vector<int> wall_group_start;
   std::vector<std::array<int, 3>> wall_candidates;
   std::vector<double> wall_cand_gap;
-  std::vector<Vec3> ref_sphere, ref_body;
+  std::vector<Vec3> ref_sphere, ref_body;  // ref_body: always empty, dropped
   std::vector<Pose> ref_wall;
   in(wc, wall_group_start, wall_candidates, wall_cand_gap);
   in(ref_sphere, ref_body, ref_wall);
@@ -328,7 +329,6 @@ void Simulation::restore_state(std::string_view bytes) {
   s.wall_candidates_ = std::move(wall_candidates);
   s.wall_cand_gap_ = std::move(wall_cand_gap);
   s.ref_sphere_pos_ = std::move(ref_sphere);
-  s.ref_body_pos_ = std::move(ref_body);
   s.ref_wall_pose_ = std::move(ref_wall);
   for (std::size_t g = 0; g < walls_.size(); ++g) {
     walls_[g].pose = pose[g];

@@ -686,8 +686,10 @@ void Simulation::rebuild_neighbours() {
   }
   // Ellipsoid warm starts carry over by a merge of the two lists' body pairs (both in key
   // order; no hash map), then a look through the old pair's few candidates (in gap order). The
-  // history lives in the active list, keyed the same way.
-  {
+  // history lives in the active list, keyed the same way. Without ellipsoids there are none.
+  if (!has_ellipsoids()) {
+    cand_warm_.clear();
+  } else {
     std::vector<double> new_warm(new_key.size(), -1.0);
     std::size_t o = 0;
     for (std::size_t c = 0; c < new_key.size(); ++c) {
@@ -695,7 +697,7 @@ void Simulation::rebuild_neighbours() {
       while (o < cand_key_.size() && (cand_key_[o] >> 16) < pair) ++o;
       for (std::size_t q = o; q < cand_key_.size() && (cand_key_[q] >> 16) == pair; ++q)
         if (cand_key_[q] == new_key[c]) {
-          new_warm[c] = cand_warm_[q];
+          if (q < cand_warm_.size()) new_warm[c] = cand_warm_[q];  // none kept before the first ellipsoid
           break;
         }
     }
@@ -784,21 +786,26 @@ void Simulation::put_restored_lists_in_order() {
     while (c1 < cand_key_.size() && (cand_key_[c1] >> 16) == (cand_key_[c0] >> 16)) ++c1;
     pair_cands.clear();
     for (std::size_t c = c0; c < c1; ++c)
-      pair_cands.push_back({{cand_key_[c], cand_[c].sphere_a, cand_[c].sphere_b, cand_[c].gap}, cand_warm_[c]});
+      pair_cands.push_back({{cand_key_[c], cand_[c].sphere_a, cand_[c].sphere_b, cand_[c].gap},
+                            cand_warm_.empty() ? -1.0 : cand_warm_[c]});
     std::sort(pair_cands.begin(), pair_cands.end(),
               [](const auto& x, const auto& y) { return candidate_order(x.first, y.first); });
     for (std::size_t c = c0; c < c1; ++c) {
       const Candidate& cd = pair_cands[c - c0].first;
       cand_key_[c] = cd.key;
       cand_[c] = {cd.sphere_a, cd.sphere_b, cd.gap};
-      cand_warm_[c] = pair_cands[c - c0].second;
+      if (!cand_warm_.empty()) cand_warm_[c] = pair_cands[c - c0].second;
     }
   }
 }
 
 void Simulation::index_contacts() {
   const std::size_t nc = cand_key_.size(), nb = bodies_.size();
-  if (cand_warm_.size() != nc) cand_warm_.assign(nc, -1.0);
+  // Perram-Wertheim warm starts only where ellipsoids can meet (8 bytes a candidate otherwise unused).
+  if (!has_ellipsoids())
+    std::vector<double>().swap(cand_warm_);
+  else if (cand_warm_.size() != nc)
+    cand_warm_.assign(nc, -1.0);
   // Without known gaps every candidate is looked at.
   if (cand_.size() != nc) throw std::logic_error("candidate arrays out of step");
   if (wall_cand_gap_.size() != wall_candidates_.size())
@@ -936,6 +943,11 @@ void dispatch_laws(const ContactModelChoice& c, Fn&& fn) {
 
 }  // namespace
 
+bool Simulation::has_ellipsoids() const {
+  return std::any_of(templates_.begin(), templates_.end(),
+                     [](const BodyTemplate& t) { return t.kind == ShapeKind::Ellipsoid; });
+}
+
 bool Simulation::is_ellipsoid(std::size_t slot) const {
   return templates_[bodies_.template_index[slot]].kind == ShapeKind::Ellipsoid;
 }
@@ -1052,7 +1064,15 @@ void Simulation::compute_particle_forces() {
         found_at.resize(need);
       };
       const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
-      ensure_room(pcontacts_.size() / team + pcontacts_.size() / (8 * team) + 64);
+      const std::size_t want = pcontacts_.size() / team + pcontacts_.size() / (8 * team) + 64;
+      // Nothing in them is needed now: a buffer too small, or more than twice too large (left by
+      // a run on fewer threads, or by another Simulation on this thread), is given back first, so
+      // that the old and the new one are never held at once.
+      if (found.size() < want || found.size() > 2 * want) {
+        std::vector<TouchingGeometry>().swap(found);
+        std::vector<TouchingAt>().swap(found_at);
+      }
+      ensure_room(want);
       std::size_t n_found = 0;
       // Static, not dynamic: each thread then takes the same groups (and so mostly the same
       // bodies, which are sorted spatially) at every step, and their data stays in its core's
