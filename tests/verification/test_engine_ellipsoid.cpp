@@ -141,3 +141,56 @@ TEST(EngineEllipsoid, DropsThroughAnApertureOnlyIfItsCrossSectionFits) {
       EXPECT_GT(z, 0.0) << "should rest on a " << hole * 1e3 << " mm hole";
   }
 }
+
+// A simulation of spheres keeps no Perram-Wertheim warm starts; ellipsoids added to it later
+// (template and bodies, after neighbour builds without any) must collide exactly as in a
+// simulation that had them from the start. Two J-17 ellipsoids meet head on, one of them tilted.
+TEST(EngineEllipsoid, EllipsoidsAddedToARunningSphereSimulationCollideAsInAFreshOne) {
+  const double v = 0.5;
+  const Vec3 semi(3.8e-3, 3.4e-3, 2.785e-3);
+  const Quat tilt(Eigen::AngleAxisd(0.7, Vec3(1, 2, 3).normalized()));
+  struct Outcome {
+    double max_force = 0;
+    Vec3 v_out{Vec3::Zero()}, w_out{Vec3::Zero()};
+  };
+  auto collide = [&](bool spheres_first) {
+    Rig st = make(0.6, 0.3, 2e-8, Vec3::Zero());
+    if (spheres_first) {
+      // Two spheres far from the pair, resting side by side (candidates, no warm starts), stepped.
+      const int s = st.sim->add_template(make_sphere_template("s", 3e-3, 1213, st.mat));
+      st.sim->add_body(s, Vec3(0, 0, 0.05), Quat::Identity());
+      st.sim->add_body(s, Vec3(6.1e-3, 0, 0.05), Quat::Identity());
+      for (int i = 0; i < 20; ++i) st.sim->step();
+    }
+    const int t = ellipsoid_template(*st.sim, st.mat, 2 * semi.x(), 2 * semi.y(), 2 * semi.z());
+    const std::int64_t a = st.sim->add_body(t, Vec3(-semi.x() - 5e-6, 0, 0), Quat::Identity(), Vec3(v, 0, 0));
+    st.sim->add_body(t, Vec3(semi.x() + 5e-6, 0, 0), tilt, Vec3(-v, 0, 0));
+    Outcome out;
+    bool touched = false;
+    for (int i = 0; i < 200000; ++i) {
+      st.sim->step();
+      const int sa = static_cast<int>(st.sim->slot_of(a));
+      Vec3 f = Vec3::Zero();
+      int n = 0;
+      for (const auto& c : st.sim->particle_contacts())
+        if (c.body_a == sa || c.body_b == sa) {
+          f += c.body_a == sa ? c.force : Vec3(-c.force);
+          ++n;
+        }
+      if (n > 0) touched = true;
+      out.max_force = std::max(out.max_force, f.norm());
+      if (touched && n == 0) break;
+    }
+    EXPECT_TRUE(touched);
+    const std::size_t sa = st.sim->slot_of(a);
+    out.v_out = st.sim->bodies().velocity[sa];
+    out.w_out = st.sim->angular_velocity(sa);
+    return out;
+  };
+  const Outcome fresh = collide(false), late = collide(true);
+  ASSERT_GT(fresh.max_force, 1.0);  // the pair did collide, hard enough for the law to matter
+  EXPECT_NEAR(late.max_force / fresh.max_force, 1.0, 1e-9);
+  EXPECT_LT((late.v_out - fresh.v_out).norm(), 1e-9 * v);
+  EXPECT_LT((late.w_out - fresh.w_out).norm(), 1e-6 * (1.0 + fresh.w_out.norm()));
+  EXPECT_LT(fresh.v_out.x(), 0.0);  // a rebound
+}
