@@ -979,7 +979,7 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
     if (cont) {
       const BodyArrays& b = sim.bodies();
       for (const auto& c : sim.particle_contacts()) {
-            impl_->contacts->row({t, "particle", static_cast<long long>(b.id[c.body_a]),
+        impl_->contacts->row({t, "particle", static_cast<long long>(b.id[c.body_a]),
                               static_cast<long long>(b.id[c.body_b]), c.sphere_a - b.first_sphere[c.body_a],
                               c.sphere_b - b.first_sphere[c.body_b], c.overlap, c.force.x(), c.force.y(), c.force.z(),
                               c.point.x(), c.point.y(), c.point.z()});

@@ -1136,7 +1136,7 @@ void Simulation::compute_particle_forces() {
 #pragma omp single
       {
         for (int g = 0; g < ngroups; ++g) new_start[g + 1] += new_start[g];
-        // Grown by an eighth when short, not doubled as resize would (two lists of ~136 bytes
+        // Grown by an eighth when short, not doubled as resize would (two lists of 128 bytes
         // per contact: a doubling was the peak memory of a bed of single spheres).
         const std::size_t n_new = static_cast<std::size_t>(new_start[ngroups]);
         if (pcontacts_next_.capacity() < n_new) pcontacts_next_.reserve(n_new + n_new / 8 + 16);
