@@ -15,7 +15,8 @@ Steps (see bench/README.md):
     bench/cache/ (reused while N, model, law, protocol and template are unchanged);
  4. times LIGGGHTS from the restart with 1 and 2 MPI ranks (bench/liggghts/in.bench, no output
     inside the timed loop; figures from LIGGGHTS' own "Loop time");
- 5. runs soydem's build/bench/bench_pile --json with 1 and 2 threads on the same N/model/law;
+ 5. runs soydem's build/bench/bench_pile --json with 1 and 2 threads on the same N/model/law
+    (the one-thread run pinned to CPU 0 with taskset, where LIGGGHTS' one rank is bound);
  6. prints both codes' particle-steps/s and sphere-steps/s and the ratios soydem / LIGGGHTS.
 With --repeat R, steps 4 and 5 alternate R times (LIGGGHTS, soydem, LIGGGHTS, ...) and the
 figures are medians, so that a change in the machine's load hits both codes alike.
@@ -265,10 +266,15 @@ def soydem_time(a, bench_pile, cache=None, threads=None):
     if not os.path.exists(bench_pile):
         raise Stop(f"no {bench_pile}: build it first (cmake --build <build dir> --target bench_pile), "
                    f"or give --build-dir")
+    threads = threads or a.threads
     cmd = [bench_pile, "--clumps", str(a.clumps), "--model", a.model, "--law", a.law, "--settle-law", a.bed_law,
-           "--steps", str(a.soydem_steps), "--threads", ",".join(str(t) for t in threads or a.threads), "--json"]
+           "--steps", str(a.soydem_steps), "--threads", ",".join(str(t) for t in threads), "--json"]
     if cache:
         cmd += ["--cache", cache]
+    # One thread on CPU 0, where mpirun --bind-to core puts LIGGGHTS' one rank: the two one-thread
+    # figures then come from the same vCPU (on a VM the two can differ by 1.5x at times).
+    if list(threads) == [1] and shutil.which("taskset"):
+        cmd = ["taskset", "-c", "0"] + cmd
     p = run(cmd, stdout=subprocess.PIPE, text=True, cwd=ROOT)
     if p.returncode != 0:
         raise Stop(f"bench_pile failed (exit {p.returncode})")
