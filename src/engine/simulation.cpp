@@ -686,10 +686,9 @@ void Simulation::rebuild_neighbours() {
   }
   // Ellipsoid warm starts carry over by a merge of the two lists' body pairs (both in key
   // order; no hash map), then a look through the old pair's few candidates (in gap order). The
-  // history lives in the active list, keyed the same way. Without ellipsoids there are none.
-  if (!has_ellipsoids()) {
-    cand_warm_.clear();
-  } else {
+  // history lives in the active list, keyed the same way. Without ellipsoids there are none
+  // (index_contacts() below empties the array).
+  if (has_ellipsoids()) {
     std::vector<double> new_warm(new_key.size(), -1.0);
     std::size_t o = 0;
     for (std::size_t c = 0; c < new_key.size(); ++c) {
@@ -1139,10 +1138,12 @@ void Simulation::compute_particle_forces() {
         // Grown by an eighth when short, not doubled as resize would (two lists of 128 bytes
         // per contact: a doubling was the peak memory of a bed of single spheres).
         const std::size_t n_new = static_cast<std::size_t>(new_start[ngroups]);
-        if (pcontacts_next_.capacity() < n_new) pcontacts_next_.reserve(n_new + n_new / 8 + 16);
-        pcontacts_next_.resize(n_new);
-        if (group_totals_.capacity() < n_new) group_totals_.reserve(n_new + n_new / 8 + 16);
-        group_totals_.resize(n_new);
+        auto resize_growing_by_an_eighth = [n_new](auto& v) {
+          if (v.capacity() < n_new) v.reserve(n_new + n_new / 8 + 16);
+          v.resize(n_new);
+        };
+        resize_growing_by_an_eighth(pcontacts_next_);
+        resize_growing_by_an_eighth(group_totals_);
       }  // implicit barrier: the layout is known to all
       std::vector<ContactHistory*> hist;
       for (std::size_t q0 = 0; q0 < n_found;) {
