@@ -181,7 +181,16 @@ class Simulation {
   // Gaps at the last neighbour build (bounding spheres for ellipsoids). Two spheres close a gap
   // by at most the sum of their displacements since then, so a candidate (or a whole group, by
   // its smallest gap) farther apart than its bodies have moved cannot touch and is not looked at.
-  std::vector<double> group_min_gap_, wall_cand_gap_;
+  std::vector<double> wall_cand_gap_;
+  // A group's nearest candidate and the gap of the next one, in one dense array that the
+  // force pass reads in order: most groups need nothing more, and the scattered cache lines
+  // of their candidates in cand_ are not touched.
+  struct GroupFront {
+    int sphere_a, sphere_b;
+    double gap;       // the group's smallest gap
+    double next_gap;  // the second candidate's (infinite when there is none)
+  };
+  std::vector<GroupFront> group_front_;
   std::vector<double> body_moved_;          // largest displacement of a body's spheres since the build
   std::vector<double> wall_moved_;          // largest displacement of a wall group's points since the build
   std::vector<int> pair_group_start_;

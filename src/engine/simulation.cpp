@@ -820,7 +820,7 @@ void Simulation::index_contacts() {
   group_body_b_.resize(ng);
   group_reach2_.resize(ng);
   group_spheres_.resize(ng);
-  group_min_gap_.resize(ng);
+  group_front_.resize(ng);
   group_active_start_.assign(ng + 1, 0);
   group_totals_.assign(pcontacts_.size(), GroupTotals{});
   body_group_start_.assign(nb + 1, 0);
@@ -838,7 +838,9 @@ void Simulation::index_contacts() {
     const double reach = ta.bounding_radius + tb.bounding_radius;
     group_reach2_[g] = reach * reach;
     group_spheres_[g] = ta.kind != ShapeKind::Ellipsoid && tb.kind != ShapeKind::Ellipsoid;
-    group_min_gap_[g] = cand_[pair_group_start_[g]].gap;  // the group is in gap order
+    const int c0 = pair_group_start_[g];  // the group is in gap order
+    group_front_[g] = {cand_[c0].sphere_a, cand_[c0].sphere_b, cand_[c0].gap,
+                       c0 + 1 < pair_group_start_[g + 1] ? cand_[c0 + 1].gap : std::numeric_limits<double>::infinity()};
     while (o < pcontacts_.size() && (pcontacts_[o].key >> 16) < pair) ++o;
     group_active_start_[g] = static_cast<int>(o);
     while (o < pcontacts_.size() && (pcontacts_[o].key >> 16) == pair) {
@@ -1006,8 +1008,6 @@ bool Simulation::contact_geometry(int group, int c, double& overlap, Vec3& norma
   return true;
 }
 
-constexpr int kPrefetchGroups = 8;
-
 // a x b written out: in the large force-pass functions GCC stopped inlining Eigen's cross
 // (a call per sub-contact, ~5 % of a dense step).
 [[gnu::always_inline]] inline Vec3 cross(const Vec3& a, const Vec3& b) {
@@ -1079,11 +1079,6 @@ void Simulation::compute_particle_forces() {
       // every step, and two threads ran no faster than one here (bench/RESULTS.md, 2026-12-14).
 #pragma omp for schedule(static)
       for (int g = 0; g < ngroups; ++g) {
-        // A touching group's candidates lie far apart in the candidate arrays: ask for the
-        // first lines of one a few groups ahead while this one is worked on.
-        const int ahead = g + kPrefetchGroups;
-        if (ahead < ngroups && group_active_start_[ahead + 1] > group_active_start_[ahead])
-          __builtin_prefetch(&cand_[pair_group_start_[ahead]]);
         const int a = group_body_a_[g], b = group_body_b_[g];
         const Vec3& xa = bodies_.position[a];
         const Vec3& xb = bodies_.position[b];
@@ -1091,36 +1086,44 @@ void Simulation::compute_particle_forces() {
         // Nothing touched before and the closest pair's gap is wider than the two bodies have
         // moved, or their bounding spheres are apart: no contact of the pair can touch.
         const double moved = body_moved_[a] + body_moved_[b] + kGapRoundOff;
-        if (!was_active && (group_min_gap_[g] > moved || (xa - xb).squaredNorm() >= group_reach2_[g])) continue;
+        const GroupFront& front = group_front_[g];
+        if (!was_active && (front.gap > moved || (xa - xb).squaredNorm() >= group_reach2_[g])) continue;
         const int c0 = pair_group_start_[g], c1 = pair_group_start_[g + 1];
         const std::size_t first_found = n_found;
-        auto accept = [&](int c, const TouchingGeometry& tg) [[gnu::always_inline]] {
+        auto accept = [&](int ka, int kb, const TouchingGeometry& tg) [[gnu::always_inline]] {
           if (n_found == found.size()) ensure_room(n_found + n_found / 4 + 64);
-          found_at[n_found] = {g, cand_[c].sphere_a, cand_[c].sphere_b};
+          found_at[n_found] = {g, ka, kb};
           found[n_found] = tg;
           ++n_found;
         };
-        if (group_spheres_[g]) {
-          for (int c = c0; c < c1; ++c) {
-            if (cand_[c].gap > moved) break;  // and so are the rest (gap order)
-            const int ka = cand_[c].sphere_a, kb = cand_[c].sphere_b;
+        if (front.gap > moved) {
+          // No candidate of the group can touch (gap order): an active group ends here.
+        } else if (group_spheres_[g]) {
+          auto sphere_pair = [&](int ka, int kb) [[gnu::always_inline]] {
             const Vec3 d = sphere_pos[ka] - sphere_pos[kb];
             const double ra = sphere_rad[ka], rb = sphere_rad[kb];
             const double dist2 = d.squaredNorm(), reach = ra + rb;
-            if (dist2 >= reach * reach || dist2 == 0.0) continue;
+            if (dist2 >= reach * reach || dist2 == 0.0) return;
             TouchingGeometry tg;
             const double dist = std::sqrt(dist2);
             tg.overlap = reach - dist;
             tg.normal = d / dist;
             tg.point = sphere_pos[kb] + (rb - 0.5 * tg.overlap) * tg.normal;
             tg.r_eff = ra * rb / reach;
-            accept(c, tg);
-          }
+            accept(ka, kb, tg);
+          };
+          sphere_pair(front.sphere_a, front.sphere_b);
+          if (front.next_gap <= moved)
+            for (int c = c0 + 1; c < c1; ++c) {
+              if (cand_[c].gap > moved) break;  // and so are the rest (gap order)
+              sphere_pair(cand_[c].sphere_a, cand_[c].sphere_b);
+            }
         } else {
           for (int c = c0; c < c1; ++c) {
             if (cand_[c].gap > moved) break;
             TouchingGeometry tg;
-            if (contact_geometry(g, c, tg.overlap, tg.normal, tg.point, tg.r_eff)) accept(c, tg);
+            if (contact_geometry(g, c, tg.overlap, tg.normal, tg.point, tg.r_eff))
+              accept(cand_[c].sphere_a, cand_[c].sphere_b, tg);
           }
         }
         // Back to key order (the active list's order, which the history merge below needs);
