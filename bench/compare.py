@@ -17,7 +17,9 @@ Steps (see bench/README.md):
     inside the timed loop; figures from LIGGGHTS' own "Loop time");
  5. runs soydem's build/bench/bench_pile --json with 1 and 2 threads on the same N/model/law
     (the one-thread run pinned to CPU 0 with taskset, where LIGGGHTS' one rank is bound);
- 6. prints both codes' particle-steps/s and sphere-steps/s and the ratios soydem / LIGGGHTS.
+ 6. prints both codes' particle-steps/s and sphere-steps/s and the ratios soydem / LIGGGHTS;
+ 7. with 2 soydem threads, checks what CPUs 0 and 1 give together (cpu_pair_check below): the
+    ceiling of any two-thread run on this machine.
 With --repeat R, steps 4 and 5 alternate R times (LIGGGHTS, soydem, LIGGGHTS, ...) and the
 figures are medians, so that a change in the machine's load hits both codes alike.
 Python standard library only. Run from anywhere; paths are relative to the repository.
@@ -262,27 +264,78 @@ def shared_state(a, soydem):
     return folder
 
 
-def soydem_time(a, bench_pile, cache=None, threads=None):
+def soydem_command(a, bench_pile, cache, threads, cpu=None):
     if not os.path.exists(bench_pile):
         raise Stop(f"no {bench_pile}: build it first (cmake --build <build dir> --target bench_pile), "
                    f"or give --build-dir")
-    threads = threads or a.threads
     cmd = [bench_pile, "--clumps", str(a.clumps), "--model", a.model, "--law", a.law, "--settle-law", a.bed_law,
            "--steps", str(a.soydem_steps), "--threads", ",".join(str(t) for t in threads), "--json"]
     if cache:
         cmd += ["--cache", cache]
-    # One thread on CPU 0, where mpirun --bind-to core puts LIGGGHTS' one rank: the two one-thread
-    # figures then come from the same vCPU (on a VM the two can differ by 1.5x at times).
-    if list(threads) == [1] and shutil.which("taskset"):
-        cmd = ["taskset", "-c", "0"] + cmd
-    p = run(cmd, stdout=subprocess.PIPE, text=True, cwd=ROOT)
+    if cpu is not None and shutil.which("taskset"):
+        cmd = ["taskset", "-c", str(cpu)] + cmd
+    return cmd
+
+
+def bench_pile_json(p, out):
     if p.returncode != 0:
         raise Stop(f"bench_pile failed (exit {p.returncode})")
     try:
-        j = json.loads(p.stdout)
+        return json.loads(out)
     except json.JSONDecodeError:
-        raise Stop(f"bench_pile --json printed no JSON object: {p.stdout[:200]!r}")
-    return j
+        raise Stop(f"bench_pile --json printed no JSON object: {out[:200]!r}")
+
+
+def soydem_time(a, bench_pile, cache=None, threads=None):
+    threads = threads or a.threads
+    # One thread on CPU 0, where mpirun --bind-to core puts LIGGGHTS' one rank: the two one-thread
+    # figures then come from the same vCPU (on a VM the two can differ by 1.5x at times).
+    cmd = soydem_command(a, bench_pile, cache, threads, 0 if list(threads) == [1] else None)
+    p = run(cmd, stdout=subprocess.PIPE, text=True, cwd=ROOT)
+    return bench_pile_json(p, p.stdout)
+
+
+PROBE = "import time\nt = time.perf_counter()\nx = 0\nfor i in range(6000000): x += i * i\nprint(time.perf_counter() - t)"
+
+
+def at_once(cmds):
+    """Starts the commands together; their standard outputs when all have ended."""
+    procs = [subprocess.Popen(c, stdout=subprocess.PIPE, text=True, cwd=ROOT) for c in cmds]
+    outs = [p.communicate()[0] for p in procs]
+    return procs, outs
+
+
+def cpu_pair_check(a, bench_pile, cache):
+    """What the machine's CPUs 0 and 1 give together, whatever the code.
+
+    soydem's one-thread run alone on each CPU, then on both at once (two processes, no sharing):
+    the sum of the two together over the faster one alone is the most any two-thread run could
+    reach here. And a pure-arithmetic Python loop (no memory traffic) alone and with a copy on the
+    other CPU: if it slows down, the two vCPUs share a core on the host, and no code gets 2x.
+    """
+    if (os.cpu_count() or 1) < 2 or not shutil.which("taskset"):
+        return None
+    log("CPU pair check: soydem one-thread runs on CPU 0 and CPU 1, alone and together")
+    r = {}
+    key = "soydem_particle_steps_per_s_1t"
+    for cpu in (0, 1):
+        p = run(soydem_command(a, bench_pile, cache, [1], cpu), stdout=subprocess.PIPE, text=True, cwd=ROOT)
+        r[f"soydem_alone_cpu{cpu}"] = bench_pile_json(p, p.stdout)[key]
+    procs, outs = at_once([soydem_command(a, bench_pile, cache, [1], cpu) for cpu in (0, 1)])
+    for cpu in (0, 1):
+        r[f"soydem_together_cpu{cpu}"] = bench_pile_json(procs[cpu], outs[cpu])[key]
+    # Over the faster CPU alone: a vCPU can run at half speed for minutes, and a ceiling over the
+    # slow one would flatter any two-thread figure.
+    r["two_cpu_ceiling"] = ratio(r["soydem_together_cpu0"] + r["soydem_together_cpu1"],
+                                 max(r["soydem_alone_cpu0"], r["soydem_alone_cpu1"]))
+    probe = [[ "taskset", "-c", str(cpu), sys.executable, "-c", PROBE] for cpu in (0, 1)]
+    for cpu in (0, 1):
+        r[f"probe_alone_s_cpu{cpu}"] = float(subprocess.run(probe[cpu], stdout=subprocess.PIPE, text=True).stdout)
+    _, outs = at_once(probe)
+    for cpu in (0, 1):
+        r[f"probe_together_s_cpu{cpu}"] = float(outs[cpu])
+        r[f"probe_slowdown_cpu{cpu}"] = ratio(r[f"probe_together_s_cpu{cpu}"], r[f"probe_alone_s_cpu{cpu}"])
+    return r
 
 
 def load_average():
@@ -355,6 +408,8 @@ def main():
     ap.add_argument("--settle-steps", type=int, default=100000, help="LIGGGHTS settling steps after insertion (0.2 s)")
     ap.add_argument("--batch", type=int, default=1000, help="particles requested per insertion event")
     ap.add_argument("--insert-every", type=int, default=5000, help="steps between insertion events")
+    ap.add_argument("--no-cpu-pair-check", action="store_true",
+                    help="skip the check of what CPUs 0 and 1 give together (run when soydem is timed on 2 threads)")
     ap.add_argument("--json", action="store_true", help="print one JSON object on stdout")
     a = ap.parse_args()
     try:
@@ -480,6 +535,13 @@ def main():
         if len(a.threads) > 1:
             res[f"soydem_scaling_{a.threads[-1]}t"] = ratio(res.get(f"soydem_particle_steps_per_s_{a.threads[-1]}t"),
                                                             res.get(f"soydem_particle_steps_per_s_{a.threads[0]}t"))
+        if 2 in a.threads and not a.skip_soydem and not a.no_cpu_pair_check:
+            pair = cpu_pair_check(a, bench_pile, soy_cache)
+            if pair:
+                res["cpu_pair_check"] = pair
+                res["soydem_share_of_two_cpu_ceiling"] = ratio(
+                    res.get("soydem_particle_steps_per_s_2t"),
+                    pair["soydem_together_cpu0"] + pair["soydem_together_cpu1"])
         res["load_average_1min_after"] = load_average()
         res["machine"] = {"cpu": cpu_model(), "cpus": os.cpu_count(), "liggghts_package": liggghts_version(),
                           "date_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}
@@ -515,6 +577,14 @@ def main():
         s = res["liggghts_timed_state"]
         print(f"LIGGGHTS after the timed steps: {s.get('contacts')} contacts, KE {fmt(s.get('kinetic_energy_J'))} J, "
               f"{s.get('neighbour_pairs')} neighbour pairs, {s.get('neighbour_builds')} list builds")
+    if "cpu_pair_check" in res:
+        c = res["cpu_pair_check"]
+        print(f"CPUs 0 and 1: soydem one thread alone {fmt(c['soydem_alone_cpu0'])} / {fmt(c['soydem_alone_cpu1'])}, "
+              f"both at once {fmt(c['soydem_together_cpu0'])} + {fmt(c['soydem_together_cpu1'])}: "
+              f"no two-thread run can beat {fmt(c['two_cpu_ceiling'])}x here; soydem's 2 threads reached "
+              f"{fmt(res.get('soydem_share_of_two_cpu_ceiling'))} of that. A pure-arithmetic loop ran "
+              f"{fmt(c['probe_slowdown_cpu0'])}x (CPU 0) and {fmt(c['probe_slowdown_cpu1'])}x (CPU 1) slower "
+              f"with another on the other CPU")
     la, lb = res.get("load_average_1min_before"), res.get("load_average_1min_after")
     if la is not None:
         print(f"load average (1 min) before/after: {la:.2f} / {lb:.2f}")
