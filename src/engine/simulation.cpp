@@ -1056,6 +1056,7 @@ void Simulation::compute_particle_forces() {
     return x.sphere_a != y.sphere_a ? x.sphere_a < y.sphere_a : x.sphere_b < y.sphere_b;
   };
   std::vector<int> new_start(ngroups + 1, 0);
+  std::vector<std::size_t> team_found(static_cast<std::size_t>(omp_get_max_threads()), 0);
   dispatch_laws(settings_.contact, [&](auto kernel) {
     using Kernel = decltype(kernel);
     maybe_parallel(ngroups >= 256, [&] {
@@ -1073,7 +1074,7 @@ void Simulation::compute_particle_forces() {
         found_at.reserve(need);
         found_at.resize(need);
       };
-      const std::size_t team = static_cast<std::size_t>(omp_get_num_threads());
+      const int team = omp_get_num_threads(), me = omp_get_thread_num();
       const std::size_t want = pcontacts_.size() / team + pcontacts_.size() / (8 * team) + 64;
       // Nothing in them is needed now: a buffer too small, or more than twice too large (left by
       // a run on fewer threads, or by another Simulation on this thread), is given back first, so
@@ -1088,8 +1089,10 @@ void Simulation::compute_particle_forces() {
       // bodies, which are sorted spatially) at every step, and their data stays in its core's
       // cache. With dynamic chunks half of the group and contact records moved between the cores
       // every step, and two threads ran no faster than one here (bench/RESULTS.md, 2026-12-14).
-#pragma omp for schedule(static)
-      for (int g = 0; g < ngroups; ++g) {
+      // One contiguous range per thread, so that each can lay out its own part of the list.
+      const int g_begin = static_cast<int>(static_cast<long long>(ngroups) * me / team);
+      const int g_end = static_cast<int>(static_cast<long long>(ngroups) * (me + 1) / team);
+      for (int g = g_begin; g < g_end; ++g) {
         const int a = group_body_a_[g], b = group_body_b_[g];
         const Vec3& xa = bodies_.position[a];
         const Vec3& xb = bodies_.position[b];
@@ -1146,12 +1149,20 @@ void Simulation::compute_particle_forces() {
           }
         new_start[g + 1] = static_cast<int>(n_found - first_found);  // this group's count, summed below
       }
+      // The layout: each thread turns its own groups' counts into starts, from the contacts
+      // found by the threads before it (a serial sum over all the groups was ~2 % of a
+      // two-thread step).
+      team_found[me] = n_found;
+#pragma omp barrier
+      int start = 0;
+      for (int t = 0; t < me; ++t) start += static_cast<int>(team_found[t]);
+      for (int g = g_begin; g < g_end; ++g) new_start[g + 1] = start += new_start[g + 1];
 #pragma omp single
       {
-        for (int g = 0; g < ngroups; ++g) new_start[g + 1] += new_start[g];
         // Grown by an eighth when short, not doubled as resize would (two lists of 128 bytes
         // per contact: a doubling was the peak memory of a bed of single spheres).
-        const std::size_t n_new = static_cast<std::size_t>(new_start[ngroups]);
+        std::size_t n_new = 0;
+        for (int t = 0; t < team; ++t) n_new += team_found[t];
         auto resize_growing_by_an_eighth = [n_new](auto& v) {
           if (v.capacity() < n_new) v.reserve(n_new + n_new / 8 + 16);
           v.resize(n_new);
