@@ -1019,6 +1019,10 @@ bool Simulation::contact_geometry(int group, int c, double& overlap, Vec3& norma
   return true;
 }
 
+// How many groups (geometry pass) or contacts (law pass) ahead the force pass asks for the
+// scattered records it will need.
+constexpr int kPrefetchAhead = 16;
+
 // a x b written out: in the large force-pass functions GCC stopped inlining Eigen's cross
 // (a call per sub-contact, ~5 % of a dense step).
 [[gnu::always_inline]] inline Vec3 cross(const Vec3& a, const Vec3& b) {
@@ -1093,6 +1097,14 @@ void Simulation::compute_particle_forces() {
       const int g_begin = static_cast<int>(static_cast<long long>(ngroups) * me / team);
       const int g_end = static_cast<int>(static_cast<long long>(ngroups) * (me + 1) / team);
       for (int g = g_begin; g < g_end; ++g) {
+        // The spheres of a group's nearest pair lie anywhere in the sphere array (body b's most
+        // of all): ask for them a few groups ahead, from the dense front records. With the law
+        // pass's prefetch below: 16 000 clumps +9.5 % while the machine's memory was slow, no
+        // change while it was not; 4000 clumps +2-3 %.
+        if (g + kPrefetchAhead < g_end) {
+          __builtin_prefetch(&sphere_pos[group_front_[g + kPrefetchAhead].sphere_a]);
+          __builtin_prefetch(&sphere_pos[group_front_[g + kPrefetchAhead].sphere_b]);
+        }
         const int a = group_body_a_[g], b = group_body_b_[g];
         const Vec3& xa = bodies_.position[a];
         const Vec3& xb = bodies_.position[b];
@@ -1173,6 +1185,14 @@ void Simulation::compute_particle_forces() {
       std::vector<ContactHistory*> hist;
       for (std::size_t q0 = 0; q0 < n_found;) {
         const int g = found_at[q0].group;
+        // Likewise the motion of body b of a group a few contacts ahead.
+        if (q0 + kPrefetchAhead < n_found) {
+          const int b_ahead = group_body_b_[found_at[q0 + kPrefetchAhead].group];
+          __builtin_prefetch(&bodies_.position[b_ahead]);
+          __builtin_prefetch(&bodies_.velocity[b_ahead]);
+          __builtin_prefetch(&omega_[b_ahead]);
+          __builtin_prefetch(&spin_axis_[b_ahead]);
+        }
         std::size_t q1 = q0;
         while (q1 < n_found && found_at[q1].group == g) ++q1;
         const int a = group_body_a_[g], b = group_body_b_[g];
