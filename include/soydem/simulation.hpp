@@ -183,15 +183,15 @@ class Simulation {
   // its smallest gap) farther apart than its bodies have moved cannot touch and is not looked at.
   std::vector<double> wall_cand_gap_;
   // A group's nearest candidate and the gap of the next one, in one dense array that the
-  // force pass reads in order: most groups need nothing more, and the scattered cache lines
-  // of their candidates in cand_ are not touched.
-  // The gaps are floats rounded outwards (16 bytes a group, not 24: a bed of single spheres has
-  // 3.3 groups a sphere): a rounded gap only lets a few more candidates be looked at, and whether
-  // a looked-at candidate touches is decided from the positions alone.
+  // force pass reads in order: most groups need nothing more, and the scattered cache lines of
+  // their candidates in cand_ are not touched. The gaps are floats rounded down (16 bytes a
+  // group, not 24; a bed of single spheres has 3.3 groups a sphere): a gap taken smaller only
+  // lets a few more candidates be looked at, and whether one touches is decided from the
+  // positions alone.
   struct GroupFront {
     int sphere_a, sphere_b;
-    float gap;       // the group's smallest gap, rounded down
-    float next_gap;  // the second candidate's, rounded up (infinite when there is none)
+    float gap;       // the group's smallest gap
+    float next_gap;  // the second candidate's (infinite when there is none)
   };
   std::vector<GroupFront> group_front_;
   std::vector<double> body_moved_;          // largest displacement of a body's spheres since the build

@@ -123,14 +123,10 @@ bool candidate_order(const Candidate& x, const Candidate& y) {
 // Round-off allowance when a gap is compared with displacements [m] (positions are ~1e-1 m).
 constexpr double kGapRoundOff = 1e-12;
 
-// The nearest float not above / not below x (float(x) rounds to nearest).
+// The nearest float not above x (float(x) rounds to nearest).
 float float_at_most(double x) {
   const float f = static_cast<float>(x);
   return static_cast<double>(f) > x ? std::nextafter(f, -std::numeric_limits<float>::infinity()) : f;
-}
-float float_at_least(double x) {
-  const float f = static_cast<float>(x);
-  return static_cast<double>(f) < x ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
 }
 
 // Wall-contact order: the order in which the wall candidates are built and queried (body, wall
@@ -850,7 +846,7 @@ void Simulation::index_contacts() {
     group_spheres_[g] = ta.kind != ShapeKind::Ellipsoid && tb.kind != ShapeKind::Ellipsoid;
     const int c0 = pair_group_start_[g];  // the group is in gap order
     group_front_[g] = {cand_[c0].sphere_a, cand_[c0].sphere_b, float_at_most(cand_[c0].gap),
-                       c0 + 1 < pair_group_start_[g + 1] ? float_at_least(cand_[c0 + 1].gap)
+                       c0 + 1 < pair_group_start_[g + 1] ? float_at_most(cand_[c0 + 1].gap)
                                                          : std::numeric_limits<float>::infinity()};
     while (o < pcontacts_.size() && (pcontacts_[o].key >> 16) < pair) ++o;
     group_active_start_[g] = static_cast<int>(o);
