@@ -3,68 +3,26 @@
 // comparing every pair. This checks what the force pass skips (groups and candidates whose gap
 // at the last neighbour build exceeds how far their bodies have moved since, the per-group
 // front records with their float gaps) and the active list's layout on two threads.
-#include "soydem/shapes.hpp"
-#include "support/engine_setup.hpp"
-#include "support/scene.hpp"
+#include "support/lively_pile.hpp"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
-#include <random>
 #include <utility>
 
 using namespace soydem;
 using namespace soydem::testing;
 
-namespace {
-
-// Clumps and single spheres on a lattice in a 40 mm box, random velocities (~1 m/s) and
-// spins, so that contacts open and close and the neighbour list is rebuilt many times.
-void build_pile(Simulation& sim, int n_clumps, int n_spheres) {
-  const int grain = add_material(sim, "grain", 1213, 5e6, 0.4);
-  const int wall = add_material(sim, "wall", 7850, 1e9, 0.3);
-  sim.materials().set_pair(grain, grain, coefficients(0.56, 0.2, 0.03));
-  sim.materials().set_pair(grain, wall, coefficients(0.7, 0.25, 0.05));
-  const int ball = sim.add_template(make_sphere_template("ball", 0.003, 1213, grain));
-  const int seed = sim.add_template(
-      make_body_template(build_model("yan-13", find_variety("J-17").size, "J-17"), 1213, grain));
-  const double width = 0.04;
-  WallGroup box;
-  box.name = "box";
-  box.material = wall;
-  box.shapes.push_back(std::make_shared<PlaneShape>(Vec3::Zero(), Vec3::UnitZ()));
-  for (int axis = 0; axis < 2; ++axis)
-    for (int side = 0; side < 2; ++side) {
-      Vec3 p = Vec3::Zero(), n = Vec3::Zero();
-      p[axis] = side * width;
-      n[axis] = side == 0 ? 1 : -1;
-      box.shapes.push_back(std::make_shared<PlaneShape>(p, n));
-    }
-  sim.add_wall_group(std::move(box));
-  std::mt19937_64 rng(2026);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  double z0 = 0.004;
-  auto lattice = [&](int count, double pitch, int tmpl, bool rotate) {
-    const int per_row = static_cast<int>(width / pitch);
-    for (int i = 0; i < count; ++i) {
-      const int ix = i % per_row, iy = (i / per_row) % per_row, iz = i / (per_row * per_row);
-      const Vec3 x(pitch * (ix + 0.5), pitch * (iy + 0.5), z0 + pitch * iz);
-      const Quat q = rotate ? Quat(u(rng), u(rng), u(rng), u(rng)).normalized() : Quat::Identity();
-      sim.add_body(tmpl, x, q, 1.0 * Vec3(u(rng), u(rng), u(rng)), 30.0 * Vec3(u(rng), u(rng), u(rng)));
-    }
-    z0 += pitch * (count / (per_row * per_row) + 1);
-  };
-  lattice(n_clumps, 0.0080, seed, true);  // bounding diameter 7.6 mm
-  lattice(n_spheres, 0.0064, ball, false);
-}
-
-}  // namespace
-
 TEST(ContactDetection, TouchingContactsAreExactlyTheOverlappingSpherePairsAtEveryStep) {
   SimulationSettings s;
   s.threads = 2;
   Simulation sim(s);
-  build_pile(sim, 75, 150);  // 975 + 150 spheres
+  LivelyPile lively;  // ~1 m/s and 30 rad/s: contacts open and close, many rebuilds
+  lively.speed = 1.0;
+  lively.spin = 30.0;
+  lively.seed = 2026;
+  add_lively_pile(sim, 75, 150, lively);  // 975 + 150 spheres
   sim.prepare();
   const auto& spheres = sim.spheres();
   const std::size_t ns = spheres.size();

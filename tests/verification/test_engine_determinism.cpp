@@ -5,14 +5,12 @@
 // or spheres for the per-item loops, 256 body pairs for the force loops), so one case has
 // 200 Yan-13B clumps (2600 spheres) and one 2100 single spheres.
 #include "soydem/shapes.hpp"
-#include "support/engine_setup.hpp"
-#include "support/scene.hpp"
+#include "support/lively_pile.hpp"
 
 #include <fmt/core.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <random>
 
 using namespace soydem;
 using namespace soydem::testing;
@@ -25,47 +23,13 @@ struct State {
   std::size_t touching = 0, particle_touching = 0;
 };
 
-// A box 40 mm wide; bodies on a lattice with 0.4 mm gaps, random velocities of ~0.3 m/s and
-// random orientations, so they collide with each other and the walls from the first steps.
+// The pile of support/lively_pile.hpp: bodies 0.4 mm apart on lattices, random velocities of
+// ~0.3 m/s and random orientations, so they collide with each other and the walls from the first steps.
 State run_pile(int n_spheres, int n_clumps, int threads, int steps) {
   SimulationSettings s;
   s.threads = threads;
   Simulation sim(s);
-  const int grain = add_material(sim, "grain", 1213, 5e6, 0.4);
-  const int wall = add_material(sim, "wall", 7850, 1e9, 0.3);
-  sim.materials().set_pair(grain, grain, coefficients(0.56, 0.2, 0.03));
-  sim.materials().set_pair(grain, wall, coefficients(0.7, 0.25, 0.05));
-  const int ball = sim.add_template(make_sphere_template("ball", 0.003, 1213, grain));
-  const int seed = sim.add_template(
-      make_body_template(build_model("yan-13", find_variety("J-17").size, "J-17"), 1213, grain));
-  const double width = 0.04;
-  WallGroup box;
-  box.name = "box";
-  box.material = wall;
-  box.shapes.push_back(std::make_shared<PlaneShape>(Vec3::Zero(), Vec3::UnitZ()));
-  for (int axis = 0; axis < 2; ++axis)
-    for (int side = 0; side < 2; ++side) {
-      Vec3 p = Vec3::Zero(), n = Vec3::Zero();
-      p[axis] = side * width;
-      n[axis] = side == 0 ? 1 : -1;
-      box.shapes.push_back(std::make_shared<PlaneShape>(p, n));
-    }
-  sim.add_wall_group(std::move(box));
-  std::mt19937_64 rng(12345);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  auto lattice = [&](int count, double pitch, int tmpl, bool rotate, double& z0) {
-    const int per_row = static_cast<int>(width / pitch);
-    for (int i = 0; i < count; ++i) {
-      const int ix = i % per_row, iy = (i / per_row) % per_row, iz = i / (per_row * per_row);
-      const Vec3 x(pitch * (ix + 0.5), pitch * (iy + 0.5), z0 + pitch * iz);
-      const Quat q = rotate ? Quat(u(rng), u(rng), u(rng), u(rng)).normalized() : Quat::Identity();
-      sim.add_body(tmpl, x, q, 0.3 * Vec3(u(rng), u(rng), u(rng)), 20.0 * Vec3(u(rng), u(rng), u(rng)));
-    }
-    z0 += pitch * (count / (per_row * per_row) + 1);
-  };
-  double z0 = 0.0040;
-  lattice(n_clumps, 0.0080, seed, true, z0);  // bounding diameter 7.6 mm
-  lattice(n_spheres, 0.0064, ball, false, z0);
+  add_lively_pile(sim, n_clumps, n_spheres);
   for (int i = 0; i < steps; ++i) sim.step();
   State st;
   const std::size_t n = sim.bodies().size();
