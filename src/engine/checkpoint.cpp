@@ -121,7 +121,9 @@ class In {
     if constexpr (kFlat<T>) {
       const std::uint64_t n = count(sizeof(T));
       v.resize(n);
-      std::memcpy(v.data(), b_.data() + pos_, n * sizeof(T));
+      // As void*: a Vec3 has no trivial copy assignment in Eigen's terms, but it is three
+      // doubles (static_assert above), written the same way by Out::put.
+      std::memcpy(static_cast<void*>(v.data()), b_.data() + pos_, n * sizeof(T));
       pos_ += n * sizeof(T);
     } else {
       const std::uint64_t n = count(1);

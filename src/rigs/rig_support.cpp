@@ -223,7 +223,10 @@ void write_rig_summary(Scenario& sc, const WorkDir& dir, const RunReport& report
   RunReport rep = report;
   rep.results = std::move(results);
   rep.results["params"] = p.to_json();
-  Runner(sc, RunOptions{dir.path(), true}).write_summary(rep);
+  RunOptions opts;
+  opts.out_dir = dir.path();
+  opts.quiet = true;
+  Runner(sc, opts).write_summary(rep);
 }
 
 RunOptions quiet_run_options(Scenario& sc, const RigCommon& c, const WorkDir& dir) {
