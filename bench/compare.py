@@ -328,7 +328,7 @@ def cpu_pair_check(a, bench_pile, cache):
     # slow one would flatter any two-thread figure.
     r["two_cpu_ceiling"] = ratio(r["soydem_together_cpu0"] + r["soydem_together_cpu1"],
                                  max(r["soydem_alone_cpu0"], r["soydem_alone_cpu1"]))
-    probe = [[ "taskset", "-c", str(cpu), sys.executable, "-c", PROBE] for cpu in (0, 1)]
+    probe = [["taskset", "-c", str(cpu), sys.executable, "-c", PROBE] for cpu in (0, 1)]
     for cpu in (0, 1):
         r[f"probe_alone_s_cpu{cpu}"] = float(subprocess.run(probe[cpu], stdout=subprocess.PIPE, text=True).stdout)
     _, outs = at_once(probe)

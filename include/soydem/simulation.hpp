@@ -230,7 +230,8 @@ class Simulation {
   Ellipsoid world_ellipsoid(std::size_t slot) const;
   void query_wall(std::size_t body, int sphere, const WallGroup& w, const WallShape& shape, double margin,
                   std::vector<WallContact>& out) const;
-  bool contact_geometry(int group, int candidate, double& overlap, Vec3& normal, Vec3& point, double& r_eff);
+  bool ellipsoid_contact_geometry(int group, int candidate, double& overlap, Vec3& normal, Vec3& point,
+                                  double& r_eff);
   void update_sphere_positions();
   bool update_motion_bounds();  // fills body_moved_/wall_moved_; true when the skin is used up
   void rebuild_neighbours();

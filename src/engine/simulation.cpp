@@ -979,24 +979,14 @@ void Simulation::query_wall(std::size_t body, int sphere, const WallGroup& w, co
   }
 }
 
-// Overlap, normal (from b to a), contact point and Hertz radius of one candidate pair;
-// false when not touching. Sub-spheres: closed form; ellipsoids: src/geometry/ellipsoid*.
-bool Simulation::contact_geometry(int group, int c, double& overlap, Vec3& normal, Vec3& point, double& r_eff) {
+// Overlap, normal (from b to a), contact point and Hertz radius of one candidate pair of a group
+// with an ellipsoid (src/geometry/ellipsoid*); false when not touching. Groups of two sphere
+// clumps take the closed form in the force pass itself.
+bool Simulation::ellipsoid_contact_geometry(int group, int c, double& overlap, Vec3& normal, Vec3& point,
+                                            double& r_eff) {
   const int body_a = group_body_a_[group], body_b = group_body_b_[group];
   const int sphere_a = cand_[c].sphere_a, sphere_b = cand_[c].sphere_b;
   const bool ea = is_ellipsoid(body_a), eb = is_ellipsoid(body_b);
-  if (!ea && !eb) {
-    const Vec3 d = spheres_.position[sphere_a] - spheres_.position[sphere_b];
-    const double ra = spheres_.radius[sphere_a], rb = spheres_.radius[sphere_b];
-    const double dist2 = d.squaredNorm();
-    if (dist2 >= (ra + rb) * (ra + rb) || dist2 == 0.0) return false;
-    const double dist = std::sqrt(dist2);
-    overlap = ra + rb - dist;
-    normal = d / dist;
-    point = spheres_.position[sphere_b] + (rb - 0.5 * overlap) * normal;
-    r_eff = ra * rb / (ra + rb);
-    return true;
-  }
   EllipsoidContact k;
   if (ea && eb) {
     k = ellipsoid_ellipsoid_contact(world_ellipsoid(body_a), world_ellipsoid(body_b), 0.0, cand_warm_[c]);
@@ -1144,7 +1134,7 @@ void Simulation::compute_particle_forces() {
           for (int c = c0; c < c1; ++c) {
             if (cand_[c].gap > moved) break;
             TouchingGeometry tg;
-            if (contact_geometry(g, c, tg.overlap, tg.normal, tg.point, tg.r_eff))
+            if (ellipsoid_contact_geometry(g, c, tg.overlap, tg.normal, tg.point, tg.r_eff))
               accept(cand_[c].sphere_a, cand_[c].sphere_b, tg);
           }
         }
