@@ -1086,10 +1086,16 @@ void Simulation::compute_particle_forces() {
         // The spheres of a group's nearest pair lie anywhere in the sphere array (body b's most
         // of all): ask for them a few groups ahead, from the dense front records. With the law
         // pass's prefetch below: 16 000 clumps +9.5 % while the machine's memory was slow, no
-        // change while it was not; 4000 clumps +2-3 %.
+        // change while it was not; 4000 clumps +2-3 %. Likewise the group's second candidate
+        // when it will be looked at (the same test as below, without the bounding spheres):
+        // its load was the pass's costliest line; 4000 clumps +4 %, 16 000 +14 %.
         if (g + kPrefetchAhead < g_end) {
-          __builtin_prefetch(&sphere_pos[group_front_[g + kPrefetchAhead].sphere_a]);
-          __builtin_prefetch(&sphere_pos[group_front_[g + kPrefetchAhead].sphere_b]);
+          const int ahead = g + kPrefetchAhead;
+          const GroupFront& front_ahead = group_front_[ahead];
+          __builtin_prefetch(&sphere_pos[front_ahead.sphere_a]);
+          __builtin_prefetch(&sphere_pos[front_ahead.sphere_b]);
+          const double moved_ahead = body_moved_[group_body_a_[ahead]] + body_moved_[group_body_b_[ahead]];
+          if (front_ahead.next_gap <= moved_ahead + kGapRoundOff) __builtin_prefetch(&cand_[pair_group_start_[ahead] + 1]);
         }
         const int a = group_body_a_[g], b = group_body_b_[g];
         const Vec3& xa = bodies_.position[a];
