@@ -16,7 +16,8 @@ Steps (see bench/README.md):
  4. times LIGGGHTS from the restart with 1 and 2 MPI ranks (bench/liggghts/in.bench, no output
     inside the timed loop; figures from LIGGGHTS' own "Loop time");
  5. runs soydem's build/bench/bench_pile --json with 1 and 2 threads on the same N/model/law
-    (the one-thread run pinned to CPU 0 with taskset, where LIGGGHTS' one rank is bound);
+    (the one-thread run pinned to CPU 0 with taskset, where LIGGGHTS' one rank is bound; with
+    more threads, thread t bound to CPU t through OMP_PLACES, as LIGGGHTS' rank r is to core r);
  6. prints both codes' particle-steps/s and sphere-steps/s and the ratios soydem / LIGGGHTS;
  7. with 2 soydem threads, checks what CPUs 0 and 1 give together (cpu_pair_check below): the
     ceiling of any two-thread run on this machine.
@@ -290,8 +291,16 @@ def soydem_time(a, bench_pile, cache=None, threads=None):
     threads = threads or a.threads
     # One thread on CPU 0, where mpirun --bind-to core puts LIGGGHTS' one rank: the two one-thread
     # figures then come from the same vCPU (on a VM the two can differ by 1.5x at times).
+    # More threads: thread t bound to CPU t, as mpirun --bind-to core binds LIGGGHTS' rank r to
+    # core r (unbound, the kernel may move a thread or put both on one CPU for a while).
     cmd = soydem_command(a, bench_pile, cache, threads, 0 if list(threads) == [1] else None)
-    p = run(cmd, stdout=subprocess.PIPE, text=True, cwd=ROOT)
+    env = None
+    most = max(threads)
+    if most > 1 and (os.cpu_count() or 1) >= most:
+        places = ",".join("{%d}" % c for c in range(most))
+        env = dict(os.environ, OMP_PLACES=places, OMP_PROC_BIND="close")
+        log(f"OMP_PLACES={places} OMP_PROC_BIND=close")
+    p = run(cmd, stdout=subprocess.PIPE, text=True, cwd=ROOT, env=env)
     return bench_pile_json(p, p.stdout)
 
 
