@@ -1088,7 +1088,7 @@ void Simulation::compute_particle_forces() {
         // pass's prefetch below: 16 000 clumps +9.5 % while the machine's memory was slow, no
         // change while it was not; 4000 clumps +2-3 %. Likewise the group's second candidate
         // when it will be looked at (the same test as below, without the bounding spheres):
-        // its load was the pass's costliest line; 4000 clumps +4 %, 16 000 +14 %.
+        // its load was the pass's costliest line; 4000 clumps +2-4 %, 16 000 +13-14 %.
         if (g + kPrefetchAhead < g_end) {
           const int ahead = g + kPrefetchAhead;
           const GroupFront& front_ahead = group_front_[ahead];
