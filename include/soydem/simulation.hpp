@@ -208,13 +208,16 @@ class Simulation {
   };
   std::vector<GroupTotals> group_totals_;
   std::vector<int> body_group_start_, body_group_list_;  // CSR: groups of each body (2g: as a, 2g+1: as b)
+  struct GroupSpan {
+    int first = -1, last = -1;  // a body's first and last group (-1: none)
+  };
+  std::vector<GroupSpan> body_group_span_;
   std::vector<Vec3> omega_;                 // world angular velocity of each body, this step
   std::vector<Vec3> spin_axis_;             // omega_ / |omega_| (zero when not rotating)
   std::vector<Mat3> body_rotation_;         // orientation matrices, from update_sphere_positions
   std::vector<WallContactState> wcontacts_, wcontacts_next_;
   std::vector<std::vector<WallContactState>> wall_chunks_;  // per-thread wall queries, in candidate order
   std::vector<int> wall_group_start_;      // wall contacts of one (body, group)
-  std::vector<int> wall_body_start_;       // wall contacts of each body (they are sorted by body)
   std::vector<std::array<int, 3>> wall_candidates_;  // (sphere, group, shape) near each other
   std::vector<Vec3> ref_sphere_pos_;        // sphere positions at the last rebuild
   std::vector<Pose> ref_wall_pose_;
@@ -241,7 +244,6 @@ class Simulation {
   void update_walls();
   void compute_particle_forces();
   void compute_wall_forces();
-  void gather_forces();
   void kick(double half_dt, bool rotation_current);  // rotation_current: body_rotation_ is this step's
   void drift(double dt);
   void choose_time_step();

@@ -367,9 +367,8 @@ void Simulation::prepare() {
   update_walls();
   update_sphere_positions();
   rebuild_neighbours();
-  compute_particle_forces();
-  compute_wall_forces();
-  gather_forces();
+  compute_particle_forces();  // each body's force and torque: gravity and its particle contacts
+  compute_wall_forces();      // and its wall contacts
 }
 
 // ---------------------------------------------------------------------------------------
@@ -466,9 +465,8 @@ void Simulation::step() {
   update_walls();
   update_sphere_positions();
   if (need_rebuild_ || update_motion_bounds()) rebuild_neighbours();
-  compute_particle_forces();
-  compute_wall_forces();
-  gather_forces();
+  compute_particle_forces();  // each body's force and torque: gravity and its particle contacts
+  compute_wall_forces();      // and its wall contacts
   kick(0.5 * dt, true);  // body_rotation_ is this step's, from update_sphere_positions
 }
 
@@ -865,6 +863,11 @@ void Simulation::index_contacts() {
     body_group_list_[fill[group_body_a_[g]]++] = static_cast<int>(2 * g);
     body_group_list_[fill[group_body_b_[g]]++] = static_cast<int>(2 * g + 1);
   }
+  body_group_span_.resize(nb);
+  for (std::size_t i = 0; i < nb; ++i) {
+    const int q0 = body_group_start_[i], q1 = body_group_start_[i + 1];
+    body_group_span_[i] = q1 > q0 ? GroupSpan{body_group_list_[q0] >> 1, body_group_list_[q1 - 1] >> 1} : GroupSpan{};
+  }
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1037,6 +1040,8 @@ void Simulation::compute_particle_forces() {
   // its place with the history found in the previous list. The list and every sum come out the
   // same whatever the thread count.
   const int ngroups = static_cast<int>(group_body_a_.size());
+  const std::size_t nb = bodies_.size();
+  const Vec3 gravity = settings_.gravity;
   const int nm = materials_.size();
   const double dt = dt_info_.dt;
   const Vec3* sphere_pos = spheres_.position.data();
@@ -1065,6 +1070,13 @@ void Simulation::compute_particle_forces() {
         found_at.resize(need);
       };
       const int team = omp_get_num_threads(), me = omp_get_thread_num();
+      // Each thread starts its own range of bodies' sums (the law pass below adds to them only
+      // after the barriers of the layout).
+      const std::size_t b_begin = nb * me / team, b_end = nb * (me + 1) / team;
+      for (std::size_t i = b_begin; i < b_end; ++i) {
+        bodies_.force[i] = bodies_.mass[i] * gravity;
+        bodies_.torque[i] = Vec3::Zero();
+      }
       const std::size_t want = pcontacts_.size() / team + pcontacts_.size() / (8 * team) + 64;
       // Nothing in them is needed now: a buffer too small, or more than twice too large (left by
       // a run on fewer threads, or by another Simulation on this thread), is given back first, so
@@ -1080,8 +1092,8 @@ void Simulation::compute_particle_forces() {
       // cache. With dynamic chunks half of the group and contact records moved between the cores
       // every step, and two threads ran no faster than one here (bench/RESULTS.md, 2026-12-14).
       // One contiguous range per thread, so that each can lay out its own part of the list.
-      const int g_begin = static_cast<int>(static_cast<long long>(ngroups) * me / team);
-      const int g_end = static_cast<int>(static_cast<long long>(ngroups) * (me + 1) / team);
+      auto range_begin = [&](int t) { return static_cast<int>(static_cast<long long>(ngroups) * t / team); };
+      const int g_begin = range_begin(me), g_end = range_begin(me + 1);
       for (int g = g_begin; g < g_end; ++g) {
         // The spheres of a group's nearest pair lie anywhere in the sphere array (body b's most
         // of all): ask for them a few groups ahead, from the dense front records. With the law
@@ -1247,7 +1259,48 @@ void Simulation::compute_particle_forces() {
                         tb_sum += cross(sub[q].point - xb, -f) + rt.on_b;
                       });
         group_totals_[new_start[g]] = {f_sum, ta_sum, tb_sum};
+        // Straight into the sums of the bodies whose groups are all this thread's: they get
+        // their groups' totals in group order, the order of a body's group list, so the bits are
+        // those of summing that list afterwards (which the rest get below), on any thread count.
+        // That separate pass cost 8-11 % of a dense step, all in its own loop overhead.
+        const GroupSpan& span_a = body_group_span_[a];
+        if (span_a.first >= g_begin && span_a.last < g_end) {
+          bodies_.force[a] += f_sum;
+          bodies_.torque[a] += ta_sum;
+        }
+        const GroupSpan& span_b = body_group_span_[b];
+        if (span_b.first >= g_begin && span_b.last < g_end) {
+          bodies_.force[b] -= f_sum;
+          bodies_.torque[b] += tb_sum;
+        }
         q0 = q1;
+      }
+      if (team == 1) return;
+#pragma omp barrier
+      // Bodies with groups on two threads' ranges (near a boundary), in the same order.
+      for (std::size_t i = b_begin; i < b_end; ++i) {
+        const GroupSpan& span = body_group_span_[i];
+        if (span.first < 0) continue;
+        int t = 0;
+        while (range_begin(t + 1) <= span.first) ++t;
+        if (span.last < range_begin(t + 1)) continue;  // summed above
+        Vec3 f = bodies_.mass[i] * gravity, torque = Vec3::Zero();
+        for (int q = body_group_start_[i]; q < body_group_start_[i + 1]; ++q) {
+          const int e = body_group_list_[q];
+          const int grp = e >> 1;
+          const int slot = new_start[grp];
+          if (new_start[grp + 1] == slot) continue;  // nothing touches
+          const GroupTotals& tot = group_totals_[slot];
+          if ((e & 1) == 0) {
+            f += tot.force;
+            torque += tot.torque_a;
+          } else {
+            f -= tot.force;
+            torque += tot.torque_b;
+          }
+        }
+        bodies_.force[i] = f;
+        bodies_.torque[i] = torque;
       }
     });
   });
@@ -1377,7 +1430,12 @@ void Simulation::compute_wall_forces() {
       }
     });
   });
-  // Totals on each wall group (reaction), in contact order.
+  // Onto the bodies' sums (after their particle contacts: the order of the sums is fixed), and
+  // the totals on each wall group (reaction), in contact order.
+  for (const auto& st : wcontacts_) {
+    bodies_.force[st.body] += st.force;
+    bodies_.torque[st.body] += st.torque;
+  }
   for (auto& w : walls_) {
     w.force.setZero();
     w.torque.setZero();
@@ -1387,39 +1445,6 @@ void Simulation::compute_wall_forces() {
     w.force -= st.force;
     w.torque += (st.point - w.pose.translation).cross(-st.force);
   }
-}
-
-void Simulation::gather_forces() {
-  const std::size_t nb = bodies_.size();
-  const Vec3 g = settings_.gravity;
-  // Wall contacts are sorted by body: find each body's range once.
-  wall_body_start_.assign(nb + 1, 0);
-  for (const auto& st : wcontacts_) ++wall_body_start_[st.body + 1];
-  for (std::size_t i = 0; i < nb; ++i) wall_body_start_[i + 1] += wall_body_start_[i];
-  parallel_for(nb, kParallelMin, [&](std::size_t i) {
-    Vec3 f = bodies_.mass[i] * g;
-    Vec3 t = Vec3::Zero();
-    for (int q = body_group_start_[i]; q < body_group_start_[i + 1]; ++q) {
-      const int e = body_group_list_[q];
-      const int grp = e >> 1;
-      const int slot = group_active_start_[grp];
-      if (group_active_start_[grp + 1] == slot) continue;  // nothing touches
-      const GroupTotals& tot = group_totals_[slot];
-      if ((e & 1) == 0) {
-        f += tot.force;
-        t += tot.torque_a;
-      } else {
-        f -= tot.force;
-        t += tot.torque_b;
-      }
-    }
-    for (int q = wall_body_start_[i]; q < wall_body_start_[i + 1]; ++q) {
-      f += wcontacts_[q].force;
-      t += wcontacts_[q].torque;
-    }
-    bodies_.force[i] = f;
-    bodies_.torque[i] = t;
-  });
 }
 
 // ---------------------------------------------------------------------------------------
