@@ -436,16 +436,23 @@ void Simulation::update_sphere_positions() {
   omega_.resize(n);
   spin_axis_.resize(n);
   parallel_for(n, kParallelMin, [&](std::size_t i) {
+    // The arrays in locals: Eigen's stores may alias anything, so members would be re-read
+    // from the object after every store (three loads a sphere; this pass ran 1.2x slower).
+    const Vec3* offset = spheres_.offset.data();
+    Vec3* position = spheres_.position.data();
+    const Vec3* ref = track ? ref_sphere_pos_.data() : nullptr;
     const Mat3 r = bodies_.orientation[i].toRotationMatrix();
     body_rotation_[i] = r;
-    omega_[i] = r * bodies_.inv_inertia[i].cwiseProduct(bodies_.angular_momentum_body[i]);
-    spin_axis_[i] = contact::spin_axis(omega_[i]);
-    const Vec3& x = bodies_.position[i];
+    const Vec3 omega = r * bodies_.inv_inertia[i].cwiseProduct(bodies_.angular_momentum_body[i]);
+    omega_[i] = omega;
+    spin_axis_[i] = contact::spin_axis(omega);
+    const Vec3 x = bodies_.position[i];
     double d2 = 0;
-    for (int k = bodies_.first_sphere[i]; k < bodies_.first_sphere[i + 1]; ++k) {
-      const Vec3 p = x + r * spheres_.offset[k];
-      spheres_.position[k] = p;
-      if (track) d2 = std::max(d2, (p - ref_sphere_pos_[k]).squaredNorm());
+    const int k0 = bodies_.first_sphere[i], k1 = bodies_.first_sphere[i + 1];
+    for (int k = k0; k < k1; ++k) {
+      const Vec3 p = x + r * offset[k];
+      position[k] = p;
+      if (ref) d2 = std::max(d2, (p - ref[k]).squaredNorm());
     }
     body_moved_[i] = std::sqrt(d2);
   });
