@@ -978,6 +978,17 @@ Ellipsoid Simulation::world_ellipsoid(std::size_t slot) const {
   return e;
 }
 
+// A wall group in the world frame (a fixed box, floor or mesh as given): its points need no
+// transform. Rotating by the identity gives the same numbers, only at ~30 flops a vector, three
+// times per wall query.
+namespace {
+bool is_identity(const Pose& p) {
+  const Quat& q = p.rotation;
+  return q.w() == 1.0 && q.x() == 0.0 && q.y() == 0.0 && q.z() == 0.0 && p.translation.x() == 0.0 &&
+         p.translation.y() == 0.0 && p.translation.z() == 0.0;
+}
+}  // namespace
+
 void Simulation::query_wall(std::size_t body, int sphere, const WallGroup& w, const WallShape& shape, double margin,
                             std::vector<WallContact>& out) const {
   if (is_ellipsoid(body)) {
@@ -985,7 +996,8 @@ void Simulation::query_wall(std::size_t body, int sphere, const WallGroup& w, co
     const Mat3 r_local = (w.pose.rotation.conjugate() * bodies_.orientation[body]).toRotationMatrix();
     shape.ellipsoid_contacts(c_local, r_local, templates_[bodies_.template_index[body]].semi_axes, margin, out);
   } else {
-    shape.sphere_contacts(w.pose.to_local(spheres_.position[sphere]), spheres_.radius[sphere], margin, out);
+    const Vec3& p = spheres_.position[sphere];
+    shape.sphere_contacts(is_identity(w.pose) ? p : w.pose.to_local(p), spheres_.radius[sphere], margin, out);
   }
 }
 
@@ -1340,6 +1352,7 @@ void Simulation::compute_wall_forces() {
       const int k = cand[0], g = cand[1], s = cand[2];
       if (wall_cand_gap_[q] > body_moved_[spheres_.body[k]] + wall_moved_[g] + kGapRoundOff) continue;
       const WallGroup& w = walls_[g];
+      const bool world_frame = is_identity(w.pose);
       found.clear();
       query_wall(spheres_.body[k], k, w, *w.shapes[s], 0.0, found);
       if (found.size() > 1)
@@ -1353,9 +1366,9 @@ void Simulation::compute_wall_forces() {
         st.shape = s;
         st.feature = wc.feature;
         st.overlap = wc.overlap;
-        st.point = w.pose.to_world(wc.point);
+        st.point = world_frame ? wc.point : w.pose.to_world(wc.point);
         // Reuse .force as scratch for the world normal until the force is evaluated.
-        st.force = w.pose.rotation * wc.normal;
+        st.force = world_frame ? wc.normal : Vec3(w.pose.rotation * wc.normal);
         // This thread's contacts come in wall_less order: the first is searched for, the rest
         // found by walking on from there.
         if (!searched) {
