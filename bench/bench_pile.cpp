@@ -6,6 +6,7 @@
 // and 16 000 clumps (a quarter-length box, the reference box, four reference beds side by side).
 // See bench/README.md.
 #include "soydem/factory.hpp"
+#include "soydem/runner.hpp"
 #include "soydem/shapes.hpp"
 #include "soydem/shapes_wall.hpp"
 #include "soydem/simulation.hpp"
@@ -435,6 +436,7 @@ int scaling(const Options& o) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  soydem::return_freed_memory_promptly();  // as the soydem program does
   const double rss_start = peak_rss_bytes();  // the program and its libraries, before any particle
   Options o;
   CLI::App app{"soydem dense-pile benchmark"};

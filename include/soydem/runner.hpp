@@ -71,6 +71,13 @@ struct CheckpointFile {
   std::string runner_state;    // output schedule, CSV positions, .pvd entries
 };
 
+// For programs that run simulations (the CLI, the benchmarks), once at start: memory freed by a
+// run goes back to the system instead of being kept by the allocator. glibc otherwise raises
+// its mmap threshold after the first large free, and later large blocks then come from a heap
+// it does not trim: 10 % more peak memory on a bed of single spheres (2.12 instead of
+// 1.89 KiB a sphere), no change in speed (bench/RESULTS.md, 2026-12-16 night).
+void return_freed_memory_promptly();
+
 // Reads a checkpoint: `path` is the file or a run folder holding checkpoint.bin. Throws
 // Error naming the file when it is missing, truncated, corrupt or of another version.
 CheckpointFile read_checkpoint(const std::string& path);

@@ -1,6 +1,7 @@
 // soydem command-line entry point: collects the registered sub-commands and turns
 // user errors into "error: ..." with exit status 2.
 #include "cli/commands.hpp"
+#include "soydem/runner.hpp"
 #include "soydem/types.hpp"
 
 #include <fmt/core.h>
@@ -23,6 +24,7 @@ CommandRegistrar::CommandRegistrar(std::string sort_key, CommandSetup setup) {
 }  // namespace soydem::cli
 
 int main(int argc, char** argv) {
+  soydem::return_freed_memory_promptly();
   CLI::App app{"soydem - discrete element simulation of soybean seeds and other grains"};
   app.set_version_flag("--version", std::string("soydem ") + SOYDEM_VERSION);
   app.require_subcommand(1);

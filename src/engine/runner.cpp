@@ -9,6 +9,7 @@
 #include "soydem/io/vtk.hpp"
 
 #include <fmt/core.h>
+#include <malloc.h>
 #include <omp.h>
 #include <signal.h>
 #include <csignal>
@@ -301,6 +302,11 @@ std::string format_duration(double s) {
 std::string resolved_config_text(const Scenario& sc) { return resolved_yaml(sc.resolved); }
 
 std::uint64_t config_hash(const std::string& text) { return fnv1a(text); }
+
+void return_freed_memory_promptly() {
+  // Setting the trim threshold also fixes the mmap threshold at its default (mallopt(3)).
+  mallopt(M_TRIM_THRESHOLD, 128 * 1024);
+}
 
 CheckpointFile read_checkpoint(const std::string& path_in) {
   std::error_code ec;
