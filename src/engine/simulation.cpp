@@ -437,7 +437,7 @@ void Simulation::update_sphere_positions() {
   spin_axis_.resize(n);
   parallel_for(n, kParallelMin, [&](std::size_t i) {
     // The arrays in locals: Eigen's stores may alias anything, so members would be re-read
-    // from the object after every store (three loads a sphere; this pass ran 1.2x slower).
+    // from the object after every store (three loads a sphere; the step ran 6 % slower).
     const Vec3* offset = spheres_.offset.data();
     Vec3* position = spheres_.position.data();
     const Vec3* ref = track ? ref_sphere_pos_.data() : nullptr;
@@ -1056,8 +1056,9 @@ void Simulation::compute_particle_forces() {
   // Two passes in one parallel region. Geometry: every group's candidates, the touching ones
   // kept in the thread's own list. Then the new active list's layout (a prefix sum over the
   // groups' counts), and the law evaluation of each thread's own list, writing each contact to
-  // its place with the history found in the previous list. The list and every sum come out the
-  // same whatever the thread count.
+  // its place with the history found in the previous list and adding the group's totals to its
+  // two bodies' force and torque (gravity first). The list and every sum come out the same
+  // whatever the thread count.
   const int ngroups = static_cast<int>(group_body_a_.size());
   const std::size_t nb = bodies_.size();
   const Vec3 gravity = settings_.gravity;
