@@ -8,7 +8,6 @@
 #include "support/scene.hpp"
 
 #include <cstdint>
-#include <memory>
 #include <random>
 
 namespace soydem::testing {
@@ -30,18 +29,7 @@ inline void add_lively_pile(Simulation& sim, int n_clumps, int n_spheres, const 
   const int seed = sim.add_template(
       make_body_template(build_model("yan-13", find_variety("J-17").size, "J-17"), 1213, grain));
   const double width = 0.04;
-  WallGroup box;
-  box.name = "box";
-  box.material = wall;
-  box.shapes.push_back(std::make_shared<PlaneShape>(Vec3::Zero(), Vec3::UnitZ()));
-  for (int axis = 0; axis < 2; ++axis)
-    for (int side = 0; side < 2; ++side) {
-      Vec3 pt = Vec3::Zero(), n = Vec3::Zero();
-      pt[axis] = side * width;
-      n[axis] = side == 0 ? 1 : -1;
-      box.shapes.push_back(std::make_shared<PlaneShape>(pt, n));
-    }
-  sim.add_wall_group(std::move(box));
+  add_plane_box(sim, wall, width, false);
   std::mt19937_64 rng(p.seed);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   double z0 = 0.004;

@@ -37,6 +37,24 @@ inline int add_plane(Simulation& sim, int material, const Vec3& point, const Vec
   return sim.add_wall_group(std::move(g));
 }
 
+// A box of inward-facing planes: the floor z = 0, the sides x = 0, x = size, y = 0, y = size, and
+// with `lid` the top z = size.
+inline int add_plane_box(Simulation& sim, int material, double size, bool lid) {
+  WallGroup box;
+  box.name = "box";
+  box.material = material;
+  box.shapes.push_back(std::make_shared<PlaneShape>(Vec3::Zero(), Vec3::UnitZ()));
+  for (int axis = 0; axis < 2; ++axis)
+    for (int side = 0; side < 2; ++side) {
+      Vec3 point = Vec3::Zero(), normal = Vec3::Zero();
+      point[axis] = side * size;
+      normal[axis] = side == 0 ? 1 : -1;
+      box.shapes.push_back(std::make_shared<PlaneShape>(point, normal));
+    }
+  if (lid) box.shapes.push_back(std::make_shared<PlaneShape>(size * Vec3::UnitZ(), -Vec3::UnitZ()));
+  return sim.add_wall_group(std::move(box));
+}
+
 // Total contact force on the body with id 0 and its largest overlap, from the contact lists.
 inline void contact_state(const Simulation& sim, Vec3& force, double& overlap) {
   force.setZero();

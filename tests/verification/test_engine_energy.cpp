@@ -52,17 +52,7 @@ TEST(EnergyConservation, ElasticFrictionlessSpheresInAClosedBox) {
   sim.materials().set_pair(ball, ball, coefficients(1.0, 0.0));
   sim.materials().set_pair(ball, wall, coefficients(1.0, 0.0));
   const int t = sim.add_template(make_sphere_template("ball", kR, kRho, ball));
-  WallGroup box;
-  box.name = "box";
-  box.material = wall;
-  for (int axis = 0; axis < 3; ++axis)
-    for (int side = 0; side < 2; ++side) {
-      Vec3 p = Vec3::Zero(), n = Vec3::Zero();
-      p[axis] = side * kBox;
-      n[axis] = side == 0 ? 1 : -1;
-      box.shapes.push_back(std::make_shared<PlaneShape>(p, n));
-    }
-  sim.add_wall_group(std::move(box));
+  add_plane_box(sim, wall, kBox, true);
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   int n = 0;
