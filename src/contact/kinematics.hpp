@@ -40,9 +40,20 @@ struct NormalTangentialForce {
                                                                  double fn) {
   const double len2_before = xi.squaredNorm();
   if (len2_before > 0) {
-    xi -= xi.dot(n) * n;
-    const double len2_after = xi.squaredNorm();
-    if (len2_after > 0) xi *= std::sqrt(len2_before / len2_after);  // one root keeps the length
+    const double inv_len2 = 1.0 / len2_before;  // from the stored spring: ready early
+    const double along = xi.dot(n);
+    xi -= along * n;
+    // Back to the old length: the factor is (1 - e)^(-1/2) with e = along^2 / |xi|^2. The normal
+    // turns little in one step (e ~ 1e-12 in a settled bed, 1e-8 in a lively one), and below
+    // 1e-6 three terms of the series are exact to round-off (the next is 5/16 e^3); this keeps a
+    // division and a root off the chain that waits for the geometry.
+    const double e = along * along * inv_len2;
+    if (e < 1e-6) {
+      xi *= 1.0 + e * (0.5 + 0.375 * e);
+    } else {
+      const double len2_after = xi.squaredNorm();
+      if (len2_after > 0) xi *= std::sqrt(len2_before / len2_after);  // one root keeps the length
+    }
   }
   xi += vt * dt;
   Vec3 ft = -k_t * xi - c_t * vt;
