@@ -603,43 +603,49 @@ void Simulation::rebuild_neighbours() {
   std::vector<std::uint64_t> new_key;
   std::vector<CandidatePair> new_cand;
   if (ns > 0) {
-    double rmax = 0;
-    for (double r : spheres_.radius) rmax = std::max(rmax, r);
-    Aabb box;
-    for (std::size_t k = 0; k < ns; ++k) {
-      const Vec3& p = spheres_.position[k];
-      if (!p.allFinite())
+    for (std::size_t k = 0; k < ns; ++k)
+      if (!spheres_.position[k].allFinite())
         throw Error(fmt::format("the simulation blew up at step {} (t = {:.6g} s): body {} has a non-finite "
                                 "position; the time step ({:.3g} s) is probably too large for the stiffest contact",
                                 step_, time_, bodies_.id[spheres_.body[k]], dt_info_.dt));
-      box.extend(p);
+    // Bodies first: a cell list of the bodies' centres, and only the body pairs whose bounding
+    // spheres are within reach compare their spheres, all of both bodies' (each body's spheres
+    // lie together in the arrays). A cell list of the spheres compared ~50 pairs per candidate
+    // found: the neighbour build cost ~80 ms for 52 000 spheres.
+    std::vector<double> body_reach(nb);
+    double rmax = 0;
+    Aabb box;
+    for (std::size_t i = 0; i < nb; ++i) {
+      body_reach[i] = templates_[bodies_.template_index[i]].bounding_radius;
+      rmax = std::max(rmax, body_reach[i]);
+      box.extend(bodies_.position[i]);
     }
     double h = 2 * rmax + skin_;
     Vec3 extent = box.hi - box.lo;
-    // Keep the grid at most ~2 cells per sphere (a lone particle far away must not blow it up).
+    // Keep the grid at most ~2 cells per body (a lone particle far away must not blow it up).
     auto cells_for = [&](double hh) {
       return (std::floor(extent.x() / hh) + 1) * (std::floor(extent.y() / hh) + 1) * (std::floor(extent.z() / hh) + 1);
     };
-    while (cells_for(h) > 2.0 * static_cast<double>(ns) + 64) h *= 1.26;
+    while (cells_for(h) > 2.0 * static_cast<double>(nb) + 64) h *= 1.26;
     const int nx = static_cast<int>(extent.x() / h) + 1, ny = static_cast<int>(extent.y() / h) + 1,
               nz = static_cast<int>(extent.z() / h) + 1;
     const std::size_t ncell = static_cast<std::size_t>(nx) * ny * nz;
-    std::vector<int> cell_of(ns), cell_start(ncell + 1, 0), cell_items(ns);
+    std::vector<int> cell_of(nb), cell_start(ncell + 1, 0), cell_items(nb);
     auto index3 = [&](const Vec3& p, int& ix, int& iy, int& iz) {
       ix = std::min(nx - 1, static_cast<int>((p.x() - box.lo.x()) / h));
       iy = std::min(ny - 1, static_cast<int>((p.y() - box.lo.y()) / h));
       iz = std::min(nz - 1, static_cast<int>((p.z() - box.lo.z()) / h));
     };
-    for (std::size_t k = 0; k < ns; ++k) {
+    for (std::size_t i = 0; i < nb; ++i) {
       int ix, iy, iz;
-      index3(spheres_.position[k], ix, iy, iz);
-      cell_of[k] = (iz * ny + iy) * nx + ix;
-      ++cell_start[cell_of[k] + 1];
+      index3(bodies_.position[i], ix, iy, iz);
+      cell_of[i] = (iz * ny + iy) * nx + ix;
+      ++cell_start[cell_of[i] + 1];
     }
     for (std::size_t c = 0; c < ncell; ++c) cell_start[c + 1] += cell_start[c];
     {
       std::vector<int> fill(cell_start.begin(), cell_start.end() - 1);
-      for (std::size_t k = 0; k < ns; ++k) cell_items[fill[cell_of[k]]++] = static_cast<int>(k);
+      for (std::size_t i = 0; i < nb; ++i) cell_items[fill[cell_of[i]]++] = static_cast<int>(i);
     }
     // Per body: the candidate sphere pairs with bodies of higher slot, pairs in key order and
     // each pair's candidates by gap (candidate_order).
@@ -649,31 +655,35 @@ void Simulation::rebuild_neighbours() {
 #pragma omp for schedule(dynamic, 32)
       for (std::size_t i = 0; i < nb; ++i) {
         local.clear();
-        for (int ka = bodies_.first_sphere[i]; ka < bodies_.first_sphere[i + 1]; ++ka) {
-          const Vec3& pa = spheres_.position[ka];
-          const double ra = spheres_.radius[ka];
-          int ix, iy, iz;
-          index3(pa, ix, iy, iz);
-          for (int dz = -1; dz <= 1; ++dz) {
-            const int cz = iz + dz;
-            if (cz < 0 || cz >= nz) continue;
-            for (int dy = -1; dy <= 1; ++dy) {
-              const int cy = iy + dy;
-              if (cy < 0 || cy >= ny) continue;
-              for (int dx = -1; dx <= 1; ++dx) {
-                const int cx = ix + dx;
-                if (cx < 0 || cx >= nx) continue;
-                const int c = (cz * ny + cy) * nx + cx;
-                for (int q = cell_start[c]; q < cell_start[c + 1]; ++q) {
-                  const int kb = cell_items[q];
-                  const int j = spheres_.body[kb];
-                  if (j <= static_cast<int>(i)) continue;  // same body, or counted from j's side
-                  const double reach = ra + spheres_.radius[kb] + skin_;
-                  const double d2 = (spheres_.position[kb] - pa).squaredNorm();
-                  if (d2 >= reach * reach) continue;
-                  local.push_back({pair_key(static_cast<int>(i), j, ka - bodies_.first_sphere[i],
-                                            kb - bodies_.first_sphere[j]),
-                                   ka, kb, std::sqrt(d2) - (reach - skin_)});
+        const Vec3& xi = bodies_.position[i];
+        int ix, iy, iz;
+        index3(xi, ix, iy, iz);
+        for (int dz = -1; dz <= 1; ++dz) {
+          const int cz = iz + dz;
+          if (cz < 0 || cz >= nz) continue;
+          for (int dy = -1; dy <= 1; ++dy) {
+            const int cy = iy + dy;
+            if (cy < 0 || cy >= ny) continue;
+            for (int dx = -1; dx <= 1; ++dx) {
+              const int cx = ix + dx;
+              if (cx < 0 || cx >= nx) continue;
+              const int c = (cz * ny + cy) * nx + cx;
+              for (int q = cell_start[c]; q < cell_start[c + 1]; ++q) {
+                const int j = cell_items[q];
+                if (j <= static_cast<int>(i)) continue;  // counted from j's side
+                const double body_reach_ij = body_reach[i] + body_reach[j] + skin_ + kGapRoundOff;
+                if ((bodies_.position[j] - xi).squaredNorm() >= body_reach_ij * body_reach_ij) continue;
+                for (int ka = bodies_.first_sphere[i]; ka < bodies_.first_sphere[i + 1]; ++ka) {
+                  const Vec3& pa = spheres_.position[ka];
+                  const double ra = spheres_.radius[ka];
+                  for (int kb = bodies_.first_sphere[j]; kb < bodies_.first_sphere[j + 1]; ++kb) {
+                    const double reach = ra + spheres_.radius[kb] + skin_;
+                    const double d2 = (spheres_.position[kb] - pa).squaredNorm();
+                    if (d2 >= reach * reach) continue;
+                    local.push_back({pair_key(static_cast<int>(i), j, ka - bodies_.first_sphere[i],
+                                              kb - bodies_.first_sphere[j]),
+                                     ka, kb, std::sqrt(d2) - (reach - skin_)});
+                  }
                 }
               }
             }
