@@ -43,16 +43,16 @@ struct RotorBatch {
 template <int K, int N>
 [[gnu::always_inline]] inline void rotate_about_body_axis(double h, RotorBatch<N>& b) {
   constexpr int I = (K + 1) % 3, J = (K + 2) % 3;
-  double hs[N], hc[N];
+  // Half angles, their sines and cosines by sin_cos's series, and the test of the series'
+  // range, each in its own loop over the lanes: one loop doing all three (with a short-circuit
+  // test) kept them to one lane at a time, and the free rotation ran twice as long.
+  double x[N], hs[N], hc[N];
+  for (int l = 0; l < N; ++l) x[l] = 0.5 * (h * b.pi[K][l] * b.inv[K][l]);
+  for (int l = 0; l < N; ++l) sin_cos_series(x[l], hs[l], hc[l]);
   bool all_small = true;
-  for (int l = 0; l < N; ++l) {
-    // sin and cos of the half angle by sin_cos's series, branch-free over the lanes.
-    const double x = 0.5 * (h * b.pi[K][l] * b.inv[K][l]);
-    sin_cos_series(x, hs[l], hc[l]);
-    all_small = all_small && std::abs(x) < 1e-3;
-  }
+  for (int l = 0; l < N; ++l) all_small &= std::abs(x[l]) < 1e-3;
   if (!all_small)
-    for (int l = 0; l < N; ++l) sin_cos(0.5 * (h * b.pi[K][l] * b.inv[K][l]), hs[l], hc[l]);
+    for (int l = 0; l < N; ++l) sin_cos(x[l], hs[l], hc[l]);
   for (int l = 0; l < N; ++l) {
     const double c = hc[l] * hc[l] - hs[l] * hs[l], s = 2.0 * hs[l] * hc[l];  // of the whole angle
     const double pi_i = b.pi[I][l], pi_j = b.pi[J][l];
@@ -76,12 +76,14 @@ inline void free_rotation(double dt, RotorBatch<N>& b) {
   rotate_about_body_axis<2>(dt, b);
   rotate_about_body_axis<1>(0.5 * dt, b);
   rotate_about_body_axis<0>(0.5 * dt, b);
-  for (int l = 0; l < N; ++l) {
-    const double n = std::sqrt(b.q[0][l] * b.q[0][l] + b.q[1][l] * b.q[1][l] + b.q[2][l] * b.q[2][l] +
-                               b.q[3][l] * b.q[3][l]);
-    const double inv_n = 1.0 / n;
-    for (int c = 0; c < 4; ++c) b.q[c][l] *= inv_n;
-  }
+  double inv_n[N];
+  for (int l = 0; l < N; ++l)
+    inv_n[l] = b.q[0][l] * b.q[0][l] + b.q[1][l] * b.q[1][l] + b.q[2][l] * b.q[2][l] + b.q[3][l] * b.q[3][l];
+  // Eigen's packet root: std::sqrt keeps to one lane at a time (its errno path).
+  Eigen::Map<Eigen::Array<double, N, 1>> inv(inv_n);
+  inv = inv.sqrt().inverse();
+  for (int c = 0; c < 4; ++c)
+    for (int l = 0; l < N; ++l) b.q[c][l] *= inv_n[l];
 }
 
 // The batch's lane l from / to the body's own records.
