@@ -445,7 +445,6 @@ void Simulation::update_sphere_positions() {
     body_rotation_[i] = r;
     const Vec3 omega = r * bodies_.inv_inertia[i].cwiseProduct(bodies_.angular_momentum_body[i]);
     omega_[i] = omega;
-    spin_axis_[i] = contact::spin_axis(omega);
     const Vec3 x = bodies_.position[i];
     double d2 = 0;
     const int k0 = bodies_.first_sphere[i], k1 = bodies_.first_sphere[i + 1];
@@ -454,7 +453,13 @@ void Simulation::update_sphere_positions() {
       position[k] = p;
       if (ref) d2 = std::max(d2, (p - ref[k]).squaredNorm());
     }
-    body_moved_[i] = std::sqrt(d2);
+    body_moved_[i] = d2;  // the root below
+  });
+  // The roots in a loop of their own: in the one above each body's waited for its chain (rotation,
+  // angular velocity, root, division) with the next body's spheres still to come.
+  parallel_for(n, kParallelMin, [&](std::size_t i) {
+    spin_axis_[i] = contact::spin_axis(omega_[i]);
+    body_moved_[i] = std::sqrt(body_moved_[i]);
   });
 }
 
