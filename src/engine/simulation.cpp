@@ -1247,6 +1247,9 @@ void Simulation::compute_particle_forces() {
         if (sub_buf.size() < n_sub) sub_buf.resize(n_sub);
         SubContact* sub = sub_buf.data();
         hist.clear();
+        const int mat_a = templates_[bodies_.template_index[a]].material;
+        const int mat_b = templates_[bodies_.template_index[b]].material;
+        const PairParameters& pp = pair_params_[mat_a * nm + mat_b];
         int old = group_active_start_[g];
         const int old_end = group_active_start_[g + 1];
         for (std::size_t q = q0; q < q1; ++q) {
@@ -1268,16 +1271,13 @@ void Simulation::compute_particle_forces() {
           s.kin.r_eff = tg.r_eff;
           s.kin.m_eff = m_eff;
           s.kin.dt = dt;
+          s.stiff = Kernel::stiffness(pp, s.kin);  // as soon as the overlap is known: it starts the law's chain
           s.point = tg.point;
           s.kin.v_rel = (va + cross(wa, tg.point - xa)) - (vb + cross(wb, tg.point - xb));
           s.lever_a = (tg.point - xa).norm();
           s.lever_b = (tg.point - xb).norm();
           hist.push_back(&pc.history);
         }
-        const int mat_a = templates_[bodies_.template_index[a]].material;
-        const int mat_b = templates_[bodies_.template_index[b]].material;
-        const PairParameters& pp = pair_params_[mat_a * nm + mat_b];
-        for (std::size_t q = 0; q < n_sub; ++q) sub[q].stiff = Kernel::stiffness(pp, sub[q].kin);
         double i_roll = 0;
         if constexpr (Kernel::needs_rolling_inertia) {
           const double ia = mean_inertia(bodies_.inv_inertia[a]) + ma * sub[0].lever_a * sub[0].lever_a;
