@@ -1425,6 +1425,8 @@ void Simulation::compute_wall_forces() {
         const Twist tw = w.motion.stationary() ? Twist{} : w.motion.twist_at(time_, w.pose);
         const Vec3& xa = bodies_.position[a];
         const Vec3& wa = omega_[a];
+        const PairParameters& pp = pair_params_[templates_[bodies_.template_index[a]].material * nm + w.material];
+        const bool ellipsoid = is_ellipsoid(a);
         sub.clear();
         hist.clear();
         for (int c = c0; c < c1; ++c) {
@@ -1433,7 +1435,7 @@ void Simulation::compute_wall_forces() {
           double r = spheres_.radius[st.sphere];
           s.kin.overlap = st.overlap;
           s.kin.normal = st.force;
-          if (is_ellipsoid(a)) {
+          if (ellipsoid) {
             // st.point is on the wall surface; the radius is the ellipsoid's Gaussian curvature
             // radius where its outward normal is -n.
             s.point = st.point + 0.5 * st.overlap * s.kin.normal;
@@ -1445,14 +1447,13 @@ void Simulation::compute_wall_forces() {
           s.kin.r_eff = r;
           s.kin.m_eff = bodies_.mass[a];
           s.kin.dt = dt;
+          s.stiff = Kernel::stiffness(pp, s.kin);  // early, as in the particle pass
           s.lever_a = (s.point - xa).norm();
           s.lever_b = 0;
           st.point = s.point;
           sub.push_back(s);
           hist.push_back(&st.history);
         }
-        const PairParameters& pp = pair_params_[templates_[bodies_.template_index[a]].material * nm + w.material];
-        for (auto& s : sub) s.stiff = Kernel::stiffness(pp, s.kin);
         double i_roll = 0;
         if constexpr (Kernel::needs_rolling_inertia)
           i_roll = mean_inertia(bodies_.inv_inertia[a]) + bodies_.mass[a] * sub[0].lever_a * sub[0].lever_a;
