@@ -113,17 +113,52 @@ inline void free_rotation(double dt, const Vec3& inv_inertia, Vec3& pi, Quat& q)
   store_rotor(b, 0, pi, q);
 }
 
-// The same step for a body whose three principal moments are equal (a sphere): the angular
-// velocity pi / I is then fixed in the body frame, the exact motion is a rotation about it by
-// |omega| dt and pi does not change. One factor instead of the five of the splitting.
+// The same step for N bodies whose three principal moments are equal (spheres; the moment in
+// inv[0]): the angular velocity pi / I is then fixed in the body frame, the exact motion is a
+// rotation about it by |omega| dt and pi does not change. One factor instead of the five of the
+// splitting. A body that does not turn keeps its orientation untouched (no renormalisation).
+// Not inlined, and a lone body goes through a batch of kIsotropicLanes too: one compiled copy,
+// so a body gets the same bits wherever it falls (the compiler may fuse the products of an
+// inlined copy differently).
+constexpr int kIsotropicLanes = 4;
+template <int N>
+[[gnu::noinline]] inline void free_rotation_isotropic(double dt, RotorBatch<N>& b) {
+  double n2[N], n[N], x[N], hs[N], hc[N];
+  for (int l = 0; l < N; ++l) n2[l] = b.pi[0][l] * b.pi[0][l] + b.pi[1][l] * b.pi[1][l] + b.pi[2][l] * b.pi[2][l];
+  Eigen::Map<Eigen::Array<double, N, 1>> norm(n);
+  norm = Eigen::Map<const Eigen::Array<double, N, 1>>(n2).sqrt();
+  for (int l = 0; l < N; ++l) x[l] = 0.5 * dt * b.inv[0][l] * n[l];
+  for (int l = 0; l < N; ++l) sin_cos_series(x[l], hs[l], hc[l]);
+  bool all_small = true;
+  for (int l = 0; l < N; ++l) all_small &= std::abs(x[l]) < 1e-3;
+  if (!all_small)
+    for (int l = 0; l < N; ++l) sin_cos(x[l], hs[l], hc[l]);
+  double q[4][N], inv_norm[N];
+  for (int l = 0; l < N; ++l) {
+    // q * (hc, hs pi / |pi|), written out.
+    const double ex = n2[l] > 0 ? hs[l] * b.pi[0][l] / n[l] : 0.0, ey = n2[l] > 0 ? hs[l] * b.pi[1][l] / n[l] : 0.0,
+                 ez = n2[l] > 0 ? hs[l] * b.pi[2][l] / n[l] : 0.0;
+    const double w = b.q[0][l], vx = b.q[1][l], vy = b.q[2][l], vz = b.q[3][l];
+    q[0][l] = w * hc[l] - (vx * ex + vy * ey + vz * ez);
+    q[1][l] = w * ex + hc[l] * vx + (vy * ez - vz * ey);
+    q[2][l] = w * ey + hc[l] * vy + (vz * ex - vx * ez);
+    q[3][l] = w * ez + hc[l] * vz + (vx * ey - vy * ex);
+    inv_norm[l] = q[0][l] * q[0][l] + q[1][l] * q[1][l] + q[2][l] * q[2][l] + q[3][l] * q[3][l];
+  }
+  Eigen::Map<Eigen::Array<double, N, 1>> inv(inv_norm);
+  inv = inv.sqrt().inverse();
+  for (int c = 0; c < 4; ++c)
+    for (int l = 0; l < N; ++l) b.q[c][l] = n2[l] > 0 ? q[c][l] * inv_norm[l] : b.q[c][l];
+}
+
+// One body (the other lanes do not turn).
 inline void free_rotation_isotropic(double dt, double inv_inertia, const Vec3& pi, Quat& q) {
-  const double n2 = pi.squaredNorm();
-  if (n2 == 0.0) return;
-  const double n = std::sqrt(n2);
-  double hs, hc;
-  sin_cos(0.5 * dt * inv_inertia * n, hs, hc);
-  q = q * Quat(hc, hs * pi.x() / n, hs * pi.y() / n, hs * pi.z() / n);
-  q.normalize();
+  RotorBatch<kIsotropicLanes> b;
+  for (int l = 0; l < kIsotropicLanes; ++l) load_rotor(b, l, Vec3::Constant(inv_inertia), Vec3::Zero(), q);
+  load_rotor(b, 0, Vec3::Constant(inv_inertia), pi, q);
+  free_rotation_isotropic(dt, b);
+  Vec3 pi_unchanged;
+  store_rotor(b, 0, pi_unchanged, q);
 }
 
 }  // namespace soydem::engine

@@ -404,13 +404,14 @@ void Simulation::drift(double dt) {
   };
   // Rotations four bodies at a time (SIMD over the bodies; the same bits as one at a time).
   // Batches start at fixed indices, whatever the thread count.
-  constexpr std::size_t kLanes = 4;
+  constexpr std::size_t kLanes = engine::kIsotropicLanes;
   parallel_for((n + kLanes - 1) / kLanes, kParallelMin / kLanes, [&](std::size_t batch) {
     const std::size_t i0 = batch * kLanes, i1 = std::min(n, i0 + kLanes);
     for (std::size_t i = i0; i < i1; ++i) bodies_.position[i] += dt * bodies_.velocity[i];
-    bool full = i1 - i0 == kLanes;
-    for (std::size_t i = i0; full && i < i1; ++i) full = !isotropic(i);
-    if (!full) {
+    // A batch of one kind (all spheres, or none); a mixed or short batch goes one at a time.
+    std::size_t n_isotropic = 0;
+    for (std::size_t i = i0; i < i1; ++i) n_isotropic += isotropic(i);
+    if (i1 - i0 != kLanes || (n_isotropic != 0 && n_isotropic != kLanes)) {
       for (std::size_t i = i0; i < i1; ++i) one_body(i);
       return;
     }
@@ -418,7 +419,10 @@ void Simulation::drift(double dt) {
     for (std::size_t l = 0; l < kLanes; ++l)
       engine::load_rotor(rotors, static_cast<int>(l), bodies_.inv_inertia[i0 + l], bodies_.angular_momentum_body[i0 + l],
                          bodies_.orientation[i0 + l]);
-    engine::free_rotation(dt, rotors);
+    if (n_isotropic == kLanes)
+      engine::free_rotation_isotropic(dt, rotors);
+    else
+      engine::free_rotation(dt, rotors);
     for (std::size_t l = 0; l < kLanes; ++l)
       engine::store_rotor(rotors, static_cast<int>(l), bodies_.angular_momentum_body[i0 + l], bodies_.orientation[i0 + l]);
   });

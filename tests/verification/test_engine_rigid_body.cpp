@@ -129,6 +129,33 @@ TEST(FreeRotation, FourBodiesAtOnceGiveTheSameBitsAsOneAtATime) {
   EXPECT_GT(q[2].angularDistance(Quat(Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized()))), 0.5);  // it turned
 }
 
+// The same for bodies with three equal moments (spheres), which take the one-factor step: lane 1
+// does not turn (its orientation must stay exactly as it was), lane 2 takes the library sin/cos.
+TEST(FreeRotation, FourSpheresAtOnceGiveTheSameBitsAsOneAtATime) {
+  const double inv[4] = {2e4, 5e3, 8e4, 1e4};
+  const Vec3 pi[4] = {Vec3(3e-4, -2e-4, 1e-4), Vec3::Zero(), Vec3(0.3, 0.4, -0.1), Vec3(-1e-5, 0.0, 2e-5)};
+  Quat q[4] = {Quat::Identity(), Quat(0.5, 0.5, -0.5, 0.5), Quat(Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized())),
+               Quat(0.0, 1.0, 0.0, 0.0)};
+  Quat q_one[4];
+  for (int l = 0; l < 4; ++l) q_one[l] = q[l];
+  const Quat still = q[1];
+  const double dt = 1e-4;
+  EXPECT_GT(0.5 * dt * inv[2] * pi[2].norm(), 1e-3);  // lane 2 takes sin/cos
+  engine::RotorBatch<4> b;
+  for (int step = 0; step < 2000; ++step) {
+    for (int l = 0; l < 4; ++l) engine::load_rotor(b, l, Vec3::Constant(inv[l]), pi[l], q[l]);
+    engine::free_rotation_isotropic(dt, b);
+    Vec3 pi_out;
+    for (int l = 0; l < 4; ++l) engine::store_rotor(b, l, pi_out, q[l]);
+    for (int l = 0; l < 4; ++l) engine::free_rotation_isotropic(dt, inv[l], pi[l], q_one[l]);
+  }
+  for (int l = 0; l < 4; ++l) EXPECT_EQ(q[l].coeffs(), q_one[l].coeffs()) << "lane " << l;
+  EXPECT_EQ(q[1].coeffs(), still.coeffs());
+  // Lane 0 turned by |omega| t about its fixed axis (exact motion; round-off only).
+  const Quat exact0 = Quat(Eigen::AngleAxisd(inv[0] * pi[0].norm() * 2000 * dt, pi[0].normalized()));
+  EXPECT_LT(q[0].angularDistance(exact0), 1e-12);
+}
+
 TEST(FreeRotation, EngineStepOfAFreeBodyIsTheFreeRotorStep) {
   const Vec3 omega0(30.0, -20.0, 15.0);
   Top t = make_top(omega0);
