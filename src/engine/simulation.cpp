@@ -439,7 +439,7 @@ void Simulation::update_sphere_positions() {
   // (a pass of its own re-read the matrices and momenta of every body).
   omega_.resize(n);
   spin_axis_.resize(n);
-  parallel_for(n, kParallelMin, [&](std::size_t i) {
+  auto one_body = [&](std::size_t i) {
     // The arrays in locals: Eigen's stores may alias anything, so members would be re-read
     // from the object after every store (three loads a sphere; the step ran 6 % slower).
     const Vec3* offset = spheres_.offset.data();
@@ -458,12 +458,19 @@ void Simulation::update_sphere_positions() {
       if (ref) d2 = std::max(d2, (p - ref[k]).squaredNorm());
     }
     body_moved_[i] = d2;  // the root below
-  });
+  };
   // The roots in a loop of their own: in the one above each body's waited for its chain (rotation,
-  // angular velocity, root, division) with the next body's spheres still to come.
-  parallel_for(n, kParallelMin, [&](std::size_t i) {
-    spin_axis_[i] = contact::spin_axis(omega_[i]);
-    body_moved_[i] = std::sqrt(body_moved_[i]);
+  // angular velocity, root, division) with the next body's spheres still to come. Both loops in
+  // one region and the same static split, so a thread takes the roots of its own bodies and needs
+  // no barrier between them (a second region would add a fork and a join to every step).
+  maybe_parallel(n >= kParallelMin, [&] {
+#pragma omp for schedule(static) nowait
+    for (std::size_t i = 0; i < n; ++i) one_body(i);
+#pragma omp for schedule(static) nowait
+    for (std::size_t i = 0; i < n; ++i) {
+      spin_axis_[i] = contact::spin_axis(omega_[i]);
+      body_moved_[i] = std::sqrt(body_moved_[i]);
+    }
   });
 }
 
