@@ -1356,8 +1356,8 @@ void Simulation::compute_particle_forces() {
 
 void Simulation::compute_wall_forces() {
   // Query every candidate and build the new contact list in key order, carrying history.
-  // Threads take contiguous runs of candidates and their lists are joined in thread order,
-  // so the list is the same whatever the thread count.
+  // Threads take contiguous runs of candidates and their lists are joined in thread order (each
+  // thread copying its own, below), so the list is the same whatever the thread count.
   const std::size_t ncand = wall_candidates_.size();
   const int nthreads = ncand >= 512 ? std::max(1, omp_get_max_threads()) : 1;
   if (static_cast<int>(wall_chunks_.size()) < nthreads) wall_chunks_.resize(nthreads);
