@@ -1434,6 +1434,7 @@ void Simulation::compute_wall_forces() {
   const int nm = materials_.size();
   const double dt = dt_info_.dt;
   const int ngroups = static_cast<int>(wall_group_start_.size()) - 1;
+  const std::size_t nb = bodies_.size();
   dispatch_laws(settings_.contact, [&](auto kernel) {
     using Kernel = decltype(kernel);
     maybe_parallel(ngroups >= 256, [&] {
@@ -1486,15 +1487,23 @@ void Simulation::compute_wall_forces() {
                         st.force = f;
                         st.torque = cross(sub[q].point - xa, f) + rt.on_a;
                       });
+      }  // implicit barrier: every contact's force is known
+      // Onto the bodies' sums (after their particle contacts, in contact order: the order of the
+      // sums is fixed), each thread for its own range of bodies, the one the force pass and the
+      // kicks give it: when the master summed them all, those lines went to its core and back,
+      // ~220 ns a line between this VM's two vCPUs.
+      const std::size_t team = static_cast<std::size_t>(omp_get_num_threads()),
+                        me = static_cast<std::size_t>(omp_get_thread_num());
+      const int b_begin = static_cast<int>(nb * me / team), b_end = static_cast<int>(nb * (me + 1) / team);
+      auto it = std::lower_bound(wcontacts_.begin(), wcontacts_.end(), b_begin,
+                                 [](const WallContactState& st, int body) { return st.body < body; });
+      for (; it != wcontacts_.end() && it->body < b_end; ++it) {
+        bodies_.force[it->body] += it->force;
+        bodies_.torque[it->body] += it->torque;
       }
     });
   });
-  // Onto the bodies' sums (after their particle contacts: the order of the sums is fixed), and
-  // the totals on each wall group (reaction), in contact order.
-  for (const auto& st : wcontacts_) {
-    bodies_.force[st.body] += st.force;
-    bodies_.torque[st.body] += st.torque;
-  }
+  // The totals on each wall group (reaction), in contact order.
   for (auto& w : walls_) {
     w.force.setZero();
     w.torque.setZero();
