@@ -154,8 +154,8 @@ template <int N>
 // One body (the other lanes do not turn).
 inline void free_rotation_isotropic(double dt, double inv_inertia, const Vec3& pi, Quat& q) {
   RotorBatch<kIsotropicLanes> b;
-  for (int l = 0; l < kIsotropicLanes; ++l) load_rotor(b, l, Vec3::Constant(inv_inertia), Vec3::Zero(), q);
   load_rotor(b, 0, Vec3::Constant(inv_inertia), pi, q);
+  for (int l = 1; l < kIsotropicLanes; ++l) load_rotor(b, l, Vec3::Constant(inv_inertia), Vec3::Zero(), q);
   free_rotation_isotropic(dt, b);
   Vec3 pi_unchanged;
   store_rotor(b, 0, pi_unchanged, q);

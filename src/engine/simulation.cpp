@@ -95,6 +95,13 @@ void parallel_for(std::size_t n, std::size_t min_items, F&& f) {
   });
 }
 
+// Where thread t's share of n items begins (t = team: the end): contiguous shares, the same at
+// every step, so that a thread keeps its bodies, groups or candidates, and their cache lines.
+// The force pass's and the wall pass's bodies' sums rely on both using the same shares.
+std::size_t share_begin(std::size_t n, int t, int team) {
+  return n * static_cast<std::size_t>(t) / static_cast<std::size_t>(team);
+}
+
 // Contact key: body slots (24 bits each) and local sphere indices (8 bits each).
 constexpr int kBodyBits = 24;
 constexpr std::uint64_t kMaxBodies = (1ull << kBodyBits) - 1;
@@ -765,7 +772,7 @@ void Simulation::rebuild_neighbours() {
       // compute_wall_forces).
       std::vector<std::array<int, 3>> out;
       std::vector<double> out_gap;
-      const std::size_t i0 = nb * t / nt, i1 = nb * (t + 1) / nt;
+      const std::size_t i0 = share_begin(nb, t, nt), i1 = share_begin(nb, t + 1, nt);
       for (std::size_t i = i0; i < i1; ++i) {
         const double r_body = templates_[bodies_.template_index[i]].bounding_radius;
         for (std::size_t g = 0; g < walls_.size(); ++g) {
@@ -1118,7 +1125,7 @@ void Simulation::compute_particle_forces() {
       const int team = omp_get_num_threads(), me = omp_get_thread_num();
       // Each thread starts its own range of bodies' sums (the law pass below adds to them only
       // after the barriers of the layout).
-      const std::size_t b_begin = nb * me / team, b_end = nb * (me + 1) / team;
+      const std::size_t b_begin = share_begin(nb, me, team), b_end = share_begin(nb, me + 1, team);
       for (std::size_t i = b_begin; i < b_end; ++i) {
         bodies_.force[i] = bodies_.mass[i] * gravity;
         bodies_.torque[i] = Vec3::Zero();
@@ -1138,7 +1145,7 @@ void Simulation::compute_particle_forces() {
       // cache. With dynamic chunks half of the group and contact records moved between the cores
       // every step, and two threads ran no faster than one here (bench/RESULTS.md, 2026-12-14).
       // One contiguous range per thread, so that each can lay out its own part of the list.
-      auto range_begin = [&](int t) { return static_cast<int>(static_cast<long long>(ngroups) * t / team); };
+      auto range_begin = [&](int t) { return static_cast<int>(share_begin(static_cast<std::size_t>(ngroups), t, team)); };
       const int g_begin = range_begin(me), g_end = range_begin(me + 1);
       for (int g = g_begin; g < g_end; ++g) {
         // The spheres of a group's nearest pair lie anywhere in the sphere array (body b's most
@@ -1373,7 +1380,7 @@ void Simulation::compute_wall_forces() {
     std::vector<WallContact> found;
     auto old = wcontacts_.end();
     bool searched = false;
-    const std::size_t k0 = ncand * t / nt, k1 = ncand * (t + 1) / nt;
+    const std::size_t k0 = share_begin(ncand, t, nt), k1 = share_begin(ncand, t + 1, nt);
     for (std::size_t q = k0; q < k1; ++q) {
       const auto& cand = wall_candidates_[q];
       const int k = cand[0], g = cand[1], s = cand[2];
@@ -1489,12 +1496,11 @@ void Simulation::compute_wall_forces() {
                       });
       }  // implicit barrier: every contact's force is known
       // Onto the bodies' sums (after their particle contacts, in contact order: the order of the
-      // sums is fixed), each thread for its own range of bodies, the one the force pass and the
-      // kicks give it: when the master summed them all, those lines went to its core and back,
-      // ~220 ns a line between this VM's two vCPUs.
-      const std::size_t team = static_cast<std::size_t>(omp_get_num_threads()),
-                        me = static_cast<std::size_t>(omp_get_thread_num());
-      const int b_begin = static_cast<int>(nb * me / team), b_end = static_cast<int>(nb * (me + 1) / team);
+      // sums is fixed), each thread for its own share of the bodies, the one whose particle sums
+      // it took in the force pass: when the master summed them all, those lines went to its core
+      // and back, ~220 ns a line between this VM's two vCPUs.
+      const int team = omp_get_num_threads(), me = omp_get_thread_num();
+      const int b_begin = static_cast<int>(share_begin(nb, me, team)), b_end = static_cast<int>(share_begin(nb, me + 1, team));
       auto it = std::lower_bound(wcontacts_.begin(), wcontacts_.end(), b_begin,
                                  [](const WallContactState& st, int body) { return st.body < body; });
       for (; it != wcontacts_.end() && it->body < b_end; ++it) {
