@@ -195,6 +195,8 @@ class Simulation {
   };
   std::vector<GroupFront> group_front_;
   std::vector<double> body_moved_;          // largest displacement of a body's spheres since the build
+  double max_body_moved_ = 0;               // the largest of them
+  std::vector<double> team_max_moved_;      // each thread's share's largest (update_sphere_positions)
   std::vector<double> wall_moved_;          // largest displacement of a wall group's points since the build
   std::vector<int> pair_group_start_;
   std::vector<int> group_body_a_, group_body_b_;
@@ -218,6 +220,10 @@ class Simulation {
   std::vector<WallContactState> wcontacts_, wcontacts_next_;
   std::vector<std::vector<WallContactState>> wall_chunks_;  // per-thread wall queries, in candidate order
   std::vector<int> wall_group_start_;      // wall contacts of one (body, group)
+  struct WallReaction {
+    Vec3 force{Vec3::Zero()}, torque{Vec3::Zero()};
+  };
+  std::vector<WallReaction> wall_reaction_parts_;  // per block of wall contacts and wall group
   std::vector<std::array<int, 3>> wall_candidates_;  // (sphere, group, shape) near each other
   std::vector<Vec3> ref_sphere_pos_;        // sphere positions at the last rebuild
   std::vector<Pose> ref_wall_pose_;

@@ -470,15 +470,23 @@ void Simulation::update_sphere_positions() {
   // angular velocity, root, division) with the next body's spheres still to come. Both loops in
   // one region and the same static split, so a thread takes the roots of its own bodies and needs
   // no barrier between them (a second region would add a fork and a join to every step).
+  // The largest displacement too (update_motion_bounds' test), each thread over its own bodies:
+  // a serial pass over the array after the region was ~2 % of a two-thread step (the master
+  // read the other thread's half).
+  team_max_moved_.assign(static_cast<std::size_t>(std::max(1, omp_get_max_threads())), 0.0);
   maybe_parallel(n >= kParallelMin, [&] {
 #pragma omp for schedule(static) nowait
     for (std::size_t i = 0; i < n; ++i) one_body(i);
+    double max_moved = 0;
 #pragma omp for schedule(static) nowait
     for (std::size_t i = 0; i < n; ++i) {
       spin_axis_[i] = contact::spin_axis(omega_[i]);
       body_moved_[i] = std::sqrt(body_moved_[i]);
+      max_moved = std::max(max_moved, body_moved_[i]);
     }
+    team_max_moved_[static_cast<std::size_t>(omp_get_thread_num())] = max_moved;
   });
+  max_body_moved_ = *std::max_element(team_max_moved_.begin(), team_max_moved_.end());
 }
 
 void Simulation::update_walls() {
@@ -512,9 +520,7 @@ void Simulation::run_until(double t_end) {
 bool Simulation::update_motion_bounds() {
   const std::size_t ns = spheres_.size(), nb = bodies_.size();
   if (ref_sphere_pos_.size() != ns || body_moved_.size() != nb) return true;
-  // body_moved_ is this step's, from update_sphere_positions.
-  double max_sphere = 0;
-  for (double m : body_moved_) max_sphere = std::max(max_sphere, m);
+  const double max_sphere = max_body_moved_;  // this step's, from update_sphere_positions
   // Walls: how far any point of a moving group may have travelled since the rebuild.
   double max_wall = 0;
   wall_moved_.assign(walls_.size(), 0.0);
@@ -812,6 +818,7 @@ void Simulation::rebuild_neighbours() {
   }
   ref_sphere_pos_ = spheres_.position;
   body_moved_.assign(nb, 0.0);
+  max_body_moved_ = 0;
   wall_moved_.assign(walls_.size(), 0.0);
   ref_wall_pose_.resize(walls_.size());
   for (std::size_t g = 0; g < walls_.size(); ++g) ref_wall_pose_[g] = walls_[g].pose;
@@ -1361,6 +1368,9 @@ void Simulation::compute_particle_forces() {
   group_active_start_ = std::move(new_start);
 }
 
+// Wall contacts per block of the reactions' partial sums (compute_wall_forces).
+constexpr std::size_t kReactionBlock = 256;
+
 void Simulation::compute_wall_forces() {
   // Query every candidate and build the new contact list in key order, carrying history.
   // Threads take contiguous runs of candidates and their lists are joined in thread order (each
@@ -1442,6 +1452,9 @@ void Simulation::compute_wall_forces() {
   const double dt = dt_info_.dt;
   const int ngroups = static_cast<int>(wall_group_start_.size()) - 1;
   const std::size_t nb = bodies_.size();
+  const int n_blocks = static_cast<int>((wcontacts_.size() + kReactionBlock - 1) / kReactionBlock);
+  std::vector<WallReaction>& reaction_parts = wall_reaction_parts_;
+  reaction_parts.assign(static_cast<std::size_t>(n_blocks) * walls_.size(), WallReaction{});
   dispatch_laws(settings_.contact, [&](auto kernel) {
     using Kernel = decltype(kernel);
     maybe_parallel(ngroups >= 256, [&] {
@@ -1507,17 +1520,31 @@ void Simulation::compute_wall_forces() {
         bodies_.force[it->body] += it->force;
         bodies_.torque[it->body] += it->torque;
       }
+      // The reactions on the wall groups: each block's partial sums in contact order, taken by
+      // any thread; the blocks are fixed, so the totals below are the same on any thread count.
+      // (Summed by the master alone, this was ~1.5 % of a two-thread step.)
+#pragma omp for schedule(static) nowait
+      for (int blk = 0; blk < n_blocks; ++blk) {
+        WallReaction* part = &reaction_parts[static_cast<std::size_t>(blk) * walls_.size()];
+        const std::size_t c1 = std::min(wcontacts_.size(), static_cast<std::size_t>(blk + 1) * kReactionBlock);
+        for (std::size_t c = static_cast<std::size_t>(blk) * kReactionBlock; c < c1; ++c) {
+          const WallContactState& st = wcontacts_[c];
+          WallReaction& r = part[st.group];
+          r.force -= st.force;
+          r.torque += (st.point - walls_[st.group].pose.translation).cross(-st.force);
+        }
+      }
     });
   });
-  // The totals on each wall group (reaction), in contact order.
-  for (auto& w : walls_) {
+  for (std::size_t g = 0; g < walls_.size(); ++g) {
+    WallGroup& w = walls_[g];
     w.force.setZero();
     w.torque.setZero();
-  }
-  for (const auto& st : wcontacts_) {
-    WallGroup& w = walls_[st.group];
-    w.force -= st.force;
-    w.torque += (st.point - w.pose.translation).cross(-st.force);
+    for (int blk = 0; blk < n_blocks; ++blk) {
+      const WallReaction& r = reaction_parts[static_cast<std::size_t>(blk) * walls_.size() + g];
+      w.force += r.force;
+      w.torque += r.torque;
+    }
   }
 }
 
