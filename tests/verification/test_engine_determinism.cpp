@@ -1,4 +1,4 @@
-// Determinism (a few hundred to a couple of thousand steps each, to stay fast): the same pile run twice gives bit-identical states, and so does running it
+// Determinism (a few hundred to a couple of thousand steps each, to stay fast): the same pile run twice gives bit-identical states (bodies and the walls' reactions), and so does running it
 // on 1 and on 2 threads. The engine's parallel loops write per item (contact, body) and
 // sums are gathered per body in a fixed contact order, so no result depends on the thread
 // schedule. The parallel paths only switch on above some sizes (kParallelMin = 2048 bodies
@@ -11,6 +11,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
+#include <utility>
 
 using namespace soydem;
 using namespace soydem::testing;
@@ -20,7 +22,8 @@ namespace {
 struct State {
   std::vector<Vec3> position, velocity, angular_momentum;
   std::vector<Quat> orientation;
-  std::size_t touching = 0, particle_touching = 0;
+  std::size_t touching = 0, particle_touching = 0, wall_touching = 0;
+  std::vector<Vec3> wall_force, wall_torque;  // the reactions on the wall groups
 };
 
 // The pile of support/lively_pile.hpp: bodies 0.4 mm apart on lattices, random velocities of
@@ -42,16 +45,23 @@ State run_pile(int n_spheres, int n_clumps, int threads, int steps) {
   }
   st.touching = sim.touching_contact_count();
   st.particle_touching = sim.particle_contacts().size();
+  st.wall_touching = sim.wall_contacts().size();
+  for (const WallGroup& w : sim.wall_groups()) {
+    st.wall_force.push_back(w.force);
+    st.wall_torque.push_back(w.torque);
+  }
   return st;
 }
 
-// Number of bodies whose state differs in any bit.
+// Number of bodies (and wall groups, by their reactions) whose state differs in any bit.
 int differences(const State& a, const State& b) {
   int d = 0;
   for (std::size_t i = 0; i < a.position.size(); ++i)
     if (a.position[i] != b.position[i] || a.velocity[i] != b.velocity[i] ||
         a.angular_momentum[i] != b.angular_momentum[i] || a.orientation[i].coeffs() != b.orientation[i].coeffs())
       ++d;
+  for (std::size_t g = 0; g < a.wall_force.size(); ++g)
+    if (a.wall_force[g] != b.wall_force[g] || a.wall_torque[g] != b.wall_torque[g]) ++d;
   return d;
 }
 
@@ -78,4 +88,39 @@ TEST(Determinism, LargeSpherePileIsBitIdenticalOnOneAndTwoThreads) {
   const State b = run_pile(2100, 0, 2, 400);
   EXPECT_GT(a.particle_touching, 100u);
   EXPECT_EQ(differences(a, b), 0);
+}
+
+// Two layers of 32 x 32 single spheres settling on a 0.2 m floor, the lower one touching it:
+// about a thousand floor contacts, so the wall pass runs in parallel and its reactions are summed
+// in several blocks (256 contacts each); the floor's reaction must come out with the same bits.
+TEST(Determinism, FloorReactionOfManyContactsIsBitIdenticalOnOneAndTwoThreads) {
+  auto run = [](int threads) {
+    SimulationSettings s;
+    s.threads = threads;
+    Simulation sim(s);
+    const int grain = add_material(sim, "grain", 1213, 5e6, 0.4);
+    const int wall = add_material(sim, "wall", 7850, 1e9, 0.3);
+    sim.materials().set_pair(grain, grain, coefficients(0.56, 0.2, 0.03));
+    sim.materials().set_pair(grain, wall, coefficients(0.7, 0.25, 0.05));
+    const int ball = sim.add_template(make_sphere_template("ball", 0.003, 1213, grain));
+    add_plane_box(sim, wall, 0.2, false);
+    std::mt19937_64 rng(7);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int layer = 0; layer < 2; ++layer)
+      for (int i = 0; i < 32 * 32; ++i) {
+        const Vec3 x(0.0062 * (i % 32 + 0.5), 0.0062 * (i / 32 + 0.5), 0.003 + 0.0061 * layer);
+        sim.add_body(ball, x, Quat::Identity(), 0.005 * Vec3(u(rng), u(rng), u(rng)));
+      }
+    for (int i = 0; i < 300; ++i) sim.step();
+    std::size_t floor_contacts = 0;
+    for (const WallContactState& c : sim.wall_contacts()) floor_contacts += c.point.z() < 1e-3;
+    EXPECT_GT(floor_contacts, 600u);
+    return std::make_pair(sim.wall_groups()[0].force, sim.wall_groups()[0].torque);
+  };
+  const auto a = run(1), b = run(2);
+  // The reaction is the spheres' push on the box: downward, of the order of their weight (2.76 N).
+  EXPECT_LT(a.first.z(), -0.3);
+  EXPECT_GT(a.first.z(), -30.0);
+  EXPECT_EQ(a.first, b.first);
+  EXPECT_EQ(a.second, b.second);
 }
