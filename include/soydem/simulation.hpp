@@ -8,6 +8,7 @@
 #include "soydem/contact_model.hpp"
 #include "soydem/geometry.hpp"
 #include "soydem/material.hpp"
+#include "soydem/thread_split.hpp"
 #include "soydem/types.hpp"
 
 #include <cstdint>
@@ -214,6 +215,7 @@ class Simulation {
     int first = -1, last = -1;  // a body's first and last group (-1: none)
   };
   std::vector<GroupSpan> body_group_span_;
+  ThreadSplit group_split_;                 // the force pass's ranges of groups
   std::vector<Vec3> omega_;                 // world angular velocity of each body, this step
   std::vector<Vec3> spin_axis_;             // omega_ / |omega_| (zero when not rotating)
   std::vector<Mat3> body_rotation_;         // orientation matrices, from update_sphere_positions

@@ -16,6 +16,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <numeric>
@@ -93,13 +94,6 @@ void parallel_for(std::size_t n, std::size_t min_items, F&& f) {
 #pragma omp for schedule(static) nowait
     for (std::size_t i = 0; i < n; ++i) f(i);
   });
-}
-
-// Where thread t's share of n items begins (t = team: the end): contiguous shares, the same at
-// every step, so that a thread keeps its bodies, groups or candidates, and their cache lines.
-// The force pass's and the wall pass's bodies' sums rely on both using the same shares.
-std::size_t share_begin(std::size_t n, int t, int team) {
-  return n * static_cast<std::size_t>(t) / static_cast<std::size_t>(team);
 }
 
 // Contact key: body slots (24 bits each) and local sphere indices (8 bits each).
@@ -548,11 +542,17 @@ void Simulation::spatial_sort() {
   double rmax = 0;
   for (const auto& t : templates_) rmax = std::max(rmax, t.bounding_radius);
   const double h = 2 * rmax + skin_;
+  // The longest side of the bodies' box varies slowest, the shortest fastest: a body's
+  // neighbours then lie within (cells across the two shorter sides) slots of it, the smallest
+  // window of the three orders, and so does the boundary between two threads' ranges (the
+  // bodies whose groups straddle it are summed from the other thread's records).
+  std::array<int, 3> axis{0, 1, 2};  // slowest first
+  const Vec3 extent = box.hi - box.lo;
+  std::stable_sort(axis.begin(), axis.end(), [&](int p, int q) { return extent[p] > extent[q]; });
   auto cell_of = [&](const Vec3& x) {
     const Vec3 c = ((x - box.lo) / h).array().floor();
-    const std::uint64_t cx = static_cast<std::uint64_t>(c.x()), cy = static_cast<std::uint64_t>(c.y()),
-                        cz = static_cast<std::uint64_t>(c.z());
-    return (cz << 42) | (cy << 21) | cx;  // z-major: layers of a settling bed stay together
+    return (static_cast<std::uint64_t>(c[axis[0]]) << 42) | (static_cast<std::uint64_t>(c[axis[1]]) << 21) |
+           static_cast<std::uint64_t>(c[axis[2]]);
   };
   std::vector<std::uint64_t> cell(n);
   for (std::size_t i = 0; i < n; ++i) cell[i] = cell_of(bodies_.position[i]);
@@ -1112,6 +1112,8 @@ void Simulation::compute_particle_forces() {
   };
   std::vector<int> new_start(ngroups + 1, 0);
   std::vector<std::size_t> team_found(static_cast<std::size_t>(omp_get_max_threads()), 0);
+  ThreadSplit& group_split = group_split_;
+  group_split.prepare(omp_get_max_threads());
   dispatch_laws(settings_.contact, [&](auto kernel) {
     using Kernel = decltype(kernel);
     maybe_parallel(ngroups >= 256, [&] {
@@ -1152,8 +1154,9 @@ void Simulation::compute_particle_forces() {
       // cache. With dynamic chunks half of the group and contact records moved between the cores
       // every step, and two threads ran no faster than one here (bench/RESULTS.md, 2026-12-14).
       // One contiguous range per thread, so that each can lay out its own part of the list.
-      auto range_begin = [&](int t) { return static_cast<int>(share_begin(static_cast<std::size_t>(ngroups), t, team)); };
+      auto range_begin = [&](int t) { return group_split.begin(ngroups, t, team); };
       const int g_begin = range_begin(me), g_end = range_begin(me + 1);
+      const double clock_geometry = omp_get_wtime();
       for (int g = g_begin; g < g_end; ++g) {
         // The spheres of a group's nearest pair lie anywhere in the sphere array (body b's most
         // of all): ask for them a few groups ahead, from the dense front records. With the law
@@ -1229,6 +1232,7 @@ void Simulation::compute_particle_forces() {
       // found by the threads before it (a serial sum over all the groups was ~2 % of a
       // two-thread step).
       team_found[me] = n_found;
+      double busy = omp_get_wtime() - clock_geometry;
 #pragma omp barrier
       int start = 0;
       for (int t = 0; t < me; ++t) start += static_cast<int>(team_found[t]);
@@ -1246,6 +1250,7 @@ void Simulation::compute_particle_forces() {
         resize_growing_by_an_eighth(pcontacts_next_);
         resize_growing_by_an_eighth(group_totals_);
       }  // implicit barrier: the layout is known to all
+      const double clock_law = omp_get_wtime();
       std::vector<ContactHistory*> hist;
       for (std::size_t q0 = 0; q0 < n_found;) {
         const int g = found_at[q0].group;
@@ -1335,15 +1340,21 @@ void Simulation::compute_particle_forces() {
         }
         q0 = q1;
       }
+      busy += omp_get_wtime() - clock_law;
+      group_split.record(me, team, busy, g_end - g_begin);
       if (team == 1) return;
+      // The ranges' bounds once: a division per body and bound (share_begin) made this loop the
+      // second thread's longest wait at the step's end.
+      std::vector<int> range_at(static_cast<std::size_t>(team) + 1);
+      for (int t = 0; t <= team; ++t) range_at[static_cast<std::size_t>(t)] = range_begin(t);
 #pragma omp barrier
       // Bodies with groups on two threads' ranges (near a boundary), in the same order.
       for (std::size_t i = b_begin; i < b_end; ++i) {
         const GroupSpan& span = body_group_span_[i];
         if (span.first < 0) continue;
-        int t = 0;
-        while (range_begin(t + 1) <= span.first) ++t;
-        if (span.last < range_begin(t + 1)) continue;  // summed above
+        std::size_t t = 0;
+        while (range_at[t + 1] <= span.first) ++t;
+        if (span.last < range_at[t + 1]) continue;  // summed above
         Vec3 f = bodies_.mass[i] * gravity, torque = Vec3::Zero();
         for (int q = body_group_start_[i]; q < body_group_start_[i + 1]; ++q) {
           const int e = body_group_list_[q];
@@ -1366,6 +1377,7 @@ void Simulation::compute_particle_forces() {
   });
   std::swap(pcontacts_, pcontacts_next_);
   group_active_start_ = std::move(new_start);
+  group_split.rebalance();
 }
 
 // Wall contacts per block of the reactions' partial sums (compute_wall_forces).
