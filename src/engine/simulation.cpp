@@ -722,17 +722,29 @@ void Simulation::rebuild_neighbours() {
         per_body[i] = local;
       }
     });
-    std::size_t total = 0;
-    for (const auto& v : per_body) total += v.size();
-    new_key.reserve(total);
-    new_cand.reserve(total);
-    for (auto& v : per_body) {
-      for (const Candidate& cd : v) {
-        new_key.push_back(cd.key);
-        new_cand.push_back({cd.sphere_a, cd.sphere_b, cd.gap});
-      }
-      std::vector<Candidate>().swap(v);
+    // Joined in body order, each thread copying (and freeing) a range of bodies' lists, into the
+    // last build's arrays when nothing needs them (no ellipsoid warm starts to carry over): fresh
+    // arrays cost a page fault per 4 KB, and this join took ~20 ms a rebuild (as long as the
+    // search on two threads), ~7 ms with both.
+    std::vector<std::size_t> body_offset(nb + 1, 0);
+    for (std::size_t i = 0; i < nb; ++i) body_offset[i + 1] = body_offset[i] + per_body[i].size();
+    if (!has_ellipsoids()) {
+      new_key.swap(cand_key_);
+      new_cand.swap(cand_);
+      new_key.clear();  // resized below without copying the old contents
+      new_cand.clear();
     }
+    new_key.resize(body_offset[nb]);
+    new_cand.resize(body_offset[nb]);
+    parallel_for(nb, kParallelMin / 8, [&](std::size_t i) {
+      std::size_t at = body_offset[i];
+      for (const Candidate& cd : per_body[i]) {
+        new_key[at] = cd.key;
+        new_cand[at] = {cd.sphere_a, cd.sphere_b, cd.gap};
+        ++at;
+      }
+      std::vector<Candidate>().swap(per_body[i]);
+    });
   }
   // Ellipsoid warm starts carry over by a merge of the two lists' body pairs (both in key
   // order; no hash map), then a look through the old pair's few candidates (in gap order). The
