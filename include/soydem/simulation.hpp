@@ -216,6 +216,7 @@ class Simulation {
   };
   std::vector<GroupSpan> body_group_span_;
   ThreadSplit group_split_;                 // the force pass's ranges of groups
+  ThreadSplit body_split_;                  // the kicks', drift's and sphere pass's ranges of bodies
   std::vector<Vec3> omega_;                 // world angular velocity of each body, this step
   std::vector<Vec3> spin_axis_;             // omega_ / |omega_| (zero when not rotating)
   std::vector<Mat3> body_rotation_;         // orientation matrices, from update_sphere_positions

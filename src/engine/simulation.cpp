@@ -96,6 +96,18 @@ void parallel_for(std::size_t n, std::size_t min_items, F&& f) {
   });
 }
 
+// for i in [0, n): f(i), each thread over its range of `split` (see ThreadSplit), serially below
+// `min_items` or with one thread.
+template <class F>
+void split_for(const ThreadSplit& split, std::size_t n, std::size_t min_items, F&& f) {
+  maybe_parallel(n >= min_items, [&] {
+    const int team = omp_get_num_threads(), me = omp_get_thread_num();
+    const int nn = static_cast<int>(n);
+    const std::size_t i1 = static_cast<std::size_t>(split.begin(nn, me + 1, team));
+    for (std::size_t i = static_cast<std::size_t>(split.begin(nn, me, team)); i < i1; ++i) f(i);
+  });
+}
+
 // Contact key: body slots (24 bits each) and local sphere indices (8 bits each).
 constexpr int kBodyBits = 24;
 constexpr std::uint64_t kMaxBodies = (1ull << kBodyBits) - 1;
@@ -378,13 +390,13 @@ void Simulation::prepare() {
 void Simulation::kick(double h, bool rotation_current) {
   const std::size_t n = bodies_.size();
   if (rotation_current) {
-    parallel_for(n, kParallelMin, [&](std::size_t i) {
+    split_for(body_split_, n, kParallelMin, [&](std::size_t i) {
       bodies_.velocity[i] += (h / bodies_.mass[i]) * bodies_.force[i];
       bodies_.angular_momentum_body[i] += h * (body_rotation_[i].transpose() * bodies_.torque[i]);
     });
     return;
   }
-  parallel_for(n, kParallelMin, [&](std::size_t i) {
+  split_for(body_split_, n, kParallelMin, [&](std::size_t i) {
     bodies_.velocity[i] += (h / bodies_.mass[i]) * bodies_.force[i];
     bodies_.angular_momentum_body[i] += h * (bodies_.orientation[i].conjugate() * bodies_.torque[i]);
   });
@@ -406,7 +418,7 @@ void Simulation::drift(double dt) {
   // Rotations four bodies at a time (SIMD over the bodies; the same bits as one at a time).
   // Batches start at fixed indices, whatever the thread count.
   constexpr std::size_t kLanes = engine::kIsotropicLanes;
-  parallel_for((n + kLanes - 1) / kLanes, kParallelMin / kLanes, [&](std::size_t batch) {
+  split_for(body_split_, (n + kLanes - 1) / kLanes, kParallelMin / kLanes, [&](std::size_t batch) {
     const std::size_t i0 = batch * kLanes, i1 = std::min(n, i0 + kLanes);
     for (std::size_t i = i0; i < i1; ++i) bodies_.position[i] += dt * bodies_.velocity[i];
     // A batch of one kind (all spheres, or none); a mixed or short batch goes one at a time.
@@ -468,18 +480,25 @@ void Simulation::update_sphere_positions() {
   // a serial pass over the array after the region was ~2 % of a two-thread step (the master
   // read the other thread's half).
   team_max_moved_.assign(static_cast<std::size_t>(std::max(1, omp_get_max_threads())), 0.0);
+  // The bodies' ranges (this pass's and the kicks' and drift's) follow the threads' speeds in
+  // this pass, the largest of the three.
+  body_split_.prepare(omp_get_max_threads());
   maybe_parallel(n >= kParallelMin, [&] {
-#pragma omp for schedule(static) nowait
-    for (std::size_t i = 0; i < n; ++i) one_body(i);
+    const int team = omp_get_num_threads(), me = omp_get_thread_num();
+    const std::size_t i0 = static_cast<std::size_t>(body_split_.begin(static_cast<int>(n), me, team));
+    const std::size_t i1 = static_cast<std::size_t>(body_split_.begin(static_cast<int>(n), me + 1, team));
+    const double clock = omp_get_wtime();
+    for (std::size_t i = i0; i < i1; ++i) one_body(i);
     double max_moved = 0;
-#pragma omp for schedule(static) nowait
-    for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t i = i0; i < i1; ++i) {
       spin_axis_[i] = contact::spin_axis(omega_[i]);
       body_moved_[i] = std::sqrt(body_moved_[i]);
       max_moved = std::max(max_moved, body_moved_[i]);
     }
-    team_max_moved_[static_cast<std::size_t>(omp_get_thread_num())] = max_moved;
+    body_split_.record(me, team, omp_get_wtime() - clock, static_cast<int>(i1 - i0));
+    team_max_moved_[static_cast<std::size_t>(me)] = max_moved;
   });
+  body_split_.rebalance();
   max_body_moved_ = *std::max_element(team_max_moved_.begin(), team_max_moved_.end());
 }
 
