@@ -474,7 +474,7 @@ void Simulation::update_sphere_positions() {
   };
   // The roots in a loop of their own: in the one above each body's waited for its chain (rotation,
   // angular velocity, root, division) with the next body's spheres still to come. Both loops in
-  // one region and the same static split, so a thread takes the roots of its own bodies and needs
+  // one region and the same ranges, so a thread takes the roots of its own bodies and needs
   // no barrier between them (a second region would add a fork and a join to every step).
   // The largest displacement too (update_motion_bounds' test), each thread over its own bodies:
   // a serial pass over the array after the region was ~2 % of a two-thread step (the master
