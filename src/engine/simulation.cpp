@@ -96,15 +96,23 @@ void parallel_for(std::size_t n, std::size_t min_items, F&& f) {
   });
 }
 
-// for i in [0, n): f(i), each thread over its range of `split` (see ThreadSplit), serially below
-// `min_items` or with one thread.
+// f(i0, i1, me, team) on each thread with its range [i0, i1) of n items from `split` (see
+// ThreadSplit), serially below `min_items` or with one thread.
 template <class F>
-void split_for(const ThreadSplit& split, std::size_t n, std::size_t min_items, F&& f) {
+void split_ranges(const ThreadSplit& split, std::size_t n, std::size_t min_items, F&& f) {
   maybe_parallel(n >= min_items, [&] {
     const int team = omp_get_num_threads(), me = omp_get_thread_num();
     const int nn = static_cast<int>(n);
-    const std::size_t i1 = static_cast<std::size_t>(split.begin(nn, me + 1, team));
-    for (std::size_t i = static_cast<std::size_t>(split.begin(nn, me, team)); i < i1; ++i) f(i);
+    f(static_cast<std::size_t>(split.begin(nn, me, team)), static_cast<std::size_t>(split.begin(nn, me + 1, team)), me,
+      team);
+  });
+}
+
+// for i in [0, n): f(i), each thread over its range of `split`.
+template <class F>
+void split_for(const ThreadSplit& split, std::size_t n, std::size_t min_items, F&& f) {
+  split_ranges(split, n, min_items, [&](std::size_t i0, std::size_t i1, int, int) {
+    for (std::size_t i = i0; i < i1; ++i) f(i);
   });
 }
 
@@ -483,10 +491,7 @@ void Simulation::update_sphere_positions() {
   // The bodies' ranges (this pass's and the kicks' and drift's) follow the threads' speeds in
   // this pass, the largest of the three.
   body_split_.prepare(omp_get_max_threads());
-  maybe_parallel(n >= kParallelMin, [&] {
-    const int team = omp_get_num_threads(), me = omp_get_thread_num();
-    const std::size_t i0 = static_cast<std::size_t>(body_split_.begin(static_cast<int>(n), me, team));
-    const std::size_t i1 = static_cast<std::size_t>(body_split_.begin(static_cast<int>(n), me + 1, team));
+  split_ranges(body_split_, n, kParallelMin, [&](std::size_t i0, std::size_t i1, int me, int team) {
     const double clock = omp_get_wtime();
     for (std::size_t i = i0; i < i1; ++i) one_body(i);
     double max_moved = 0;

@@ -42,16 +42,14 @@ void ThreadSplit::rebalance() {
     cost_[t] = cost_[t] > 0 ? 0.9 * cost_[t] + 0.1 * c : c;
     speed_sum += 1.0 / cost_[t];
   }
-  std::vector<double> share(nt);
+  // No allocation here: this runs twice a step.
+  auto share = [&](std::size_t t) { return std::max(0.25 / team, (1.0 / cost_[t]) / speed_sum); };
   double share_sum = 0;
-  for (std::size_t t = 0; t < nt; ++t) {
-    share[t] = std::max(0.25 / team, (1.0 / cost_[t]) / speed_sum);
-    share_sum += share[t];
-  }
+  for (std::size_t t = 0; t < nt; ++t) share_sum += share(t);
   double at = 0;
   for (std::size_t t = 0; t < nt; ++t) {
     fraction_[t] = at;
-    at += share[t] / share_sum;
+    at += share(t) / share_sum;
   }
   fraction_[nt] = 1.0;
 }
