@@ -183,26 +183,28 @@ class Simulation {
   // by at most the sum of their displacements since then, so a candidate (or a whole group, by
   // its smallest gap) farther apart than its bodies have moved cannot touch and is not looked at.
   std::vector<double> wall_cand_gap_;
-  // A group's nearest candidate and the gap of the next one, in one dense array that the
-  // force pass reads in order: most groups need nothing more, and the scattered cache lines of
-  // their candidates in cand_ are not touched. The gaps are floats rounded down (16 bytes a
-  // group, not 24; a bed of single spheres has 3.3 groups a sphere): a gap taken smaller only
-  // lets a few more candidates be looked at, and whether one touches is decided from the
+  // What the force pass's geometry loop reads of a group (one body pair), in one dense record
+  // read in order: its bodies, its nearest candidate and the gap of the next one, the bounding
+  // spheres' reach. Most groups need nothing more, and the scattered cache lines of their
+  // candidates in cand_ are not touched. The gaps are floats rounded down and the reach rounded
+  // up (32 bytes a group; a bed of single spheres has 3.3 groups a sphere): a bound taken looser
+  // only lets a few more candidates be looked at, and whether one touches is decided from the
   // positions alone.
-  struct GroupFront {
-    int sphere_a, sphere_b;
-    float gap;       // the group's smallest gap
-    float next_gap;  // the second candidate's (infinite when there is none)
+  struct PairGroup {
+    int body_a, body_b;
+    int sphere_a, sphere_b;  // the nearest candidate
+    float gap;               // its gap (the group's smallest)
+    float next_gap;          // the second candidate's (infinite when there is none)
+    float reach2;            // (bounding radius a + b)^2: farther apart, nothing touches
+    std::uint32_t first_candidate : 31;  // = pair_group_start_[g]
+    std::uint32_t spheres : 1;           // both bodies are sphere clumps (closed-form contacts)
   };
-  std::vector<GroupFront> group_front_;
+  std::vector<PairGroup> groups_;  // in key order, as the candidates
   std::vector<double> body_moved_;          // largest displacement of a body's spheres since the build
   double max_body_moved_ = 0;               // the largest of them
   std::vector<double> team_max_moved_;      // each thread's share's largest (update_sphere_positions)
   std::vector<double> wall_moved_;          // largest displacement of a wall group's points since the build
   std::vector<int> pair_group_start_;
-  std::vector<int> group_body_a_, group_body_b_;
-  std::vector<double> group_reach2_;        // (bounding radius a + b)^2: farther apart, nothing touches
-  std::vector<std::uint8_t> group_spheres_; // both bodies are sphere clumps (closed-form contacts)
   std::vector<int> group_active_start_;
   // A touching group's totals on a (b gets -force), at the index of its first active contact:
   // only touching groups have one, in the order the gather reads them.

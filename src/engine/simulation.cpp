@@ -150,6 +150,12 @@ float float_at_most(double x) {
   return static_cast<double>(f) > x ? std::nextafter(f, -std::numeric_limits<float>::infinity()) : f;
 }
 
+// The nearest float not below x.
+float float_at_least(double x) {
+  const float f = static_cast<float>(x);
+  return static_cast<double>(f) < x ? std::nextafter(f, std::numeric_limits<float>::infinity()) : f;
+}
+
 // Wall-contact order: the order in which the wall candidates are built and queried (body, wall
 // group, shape, sphere; then the shape's feature), so each step's list comes out sorted and the
 // history is found by walking the previous list forward, not by a search per contact.
@@ -903,11 +909,8 @@ void Simulation::index_contacts() {
     if (c == 0 || (cand_key_[c] >> 16) != (cand_key_[c - 1] >> 16)) pair_group_start_.push_back(static_cast<int>(c));
   pair_group_start_.push_back(static_cast<int>(nc));
   const std::size_t ng = pair_group_start_.size() - 1;
-  group_body_a_.resize(ng);
-  group_body_b_.resize(ng);
-  group_reach2_.resize(ng);
-  group_spheres_.resize(ng);
-  group_front_.resize(ng);
+  if (nc > (std::size_t{1} << 31) - 1) throw Error("neighbour build: more than 2^31 - 1 candidate pairs");
+  groups_.resize(ng);
   group_active_start_.assign(ng + 1, 0);
   group_totals_.assign(pcontacts_.size(), GroupTotals{});
   body_group_start_.assign(nb + 1, 0);
@@ -918,17 +921,21 @@ void Simulation::index_contacts() {
   for (std::size_t g = 0; g < ng; ++g) {
     const std::uint64_t pair = cand_key_[pair_group_start_[g]] >> 16;
     const int a = body_a_of(cand_key_[pair_group_start_[g]]), b = body_b_of(cand_key_[pair_group_start_[g]]);
-    group_body_a_[g] = a;
-    group_body_b_[g] = b;
     const BodyTemplate& ta = templates_[bodies_.template_index[a]];
     const BodyTemplate& tb = templates_[bodies_.template_index[b]];
     const double reach = ta.bounding_radius + tb.bounding_radius;
-    group_reach2_[g] = reach * reach;
-    group_spheres_[g] = ta.kind != ShapeKind::Ellipsoid && tb.kind != ShapeKind::Ellipsoid;
     const int c0 = pair_group_start_[g];  // the group is in gap order
-    group_front_[g] = {cand_[c0].sphere_a, cand_[c0].sphere_b, float_at_most(cand_[c0].gap),
-                       c0 + 1 < pair_group_start_[g + 1] ? float_at_most(cand_[c0 + 1].gap)
-                                                         : std::numeric_limits<float>::infinity()};
+    PairGroup& pg = groups_[g];
+    pg.body_a = a;
+    pg.body_b = b;
+    pg.sphere_a = cand_[c0].sphere_a;
+    pg.sphere_b = cand_[c0].sphere_b;
+    pg.gap = float_at_most(cand_[c0].gap);
+    pg.next_gap = c0 + 1 < pair_group_start_[g + 1] ? float_at_most(cand_[c0 + 1].gap)
+                                                    : std::numeric_limits<float>::infinity();
+    pg.reach2 = float_at_least(reach * reach);
+    pg.first_candidate = static_cast<std::uint32_t>(c0);
+    pg.spheres = ta.kind != ShapeKind::Ellipsoid && tb.kind != ShapeKind::Ellipsoid;
     while (o < pcontacts_.size() && (pcontacts_[o].key >> 16) < pair) ++o;
     group_active_start_[g] = static_cast<int>(o);
     while (o < pcontacts_.size() && (pcontacts_[o].key >> 16) == pair) {
@@ -943,8 +950,8 @@ void Simulation::index_contacts() {
   body_group_list_.assign(2 * ng, 0);
   std::vector<int> fill(body_group_start_.begin(), body_group_start_.end() - 1);
   for (std::size_t g = 0; g < ng; ++g) {
-    body_group_list_[fill[group_body_a_[g]]++] = static_cast<int>(2 * g);
-    body_group_list_[fill[group_body_b_[g]]++] = static_cast<int>(2 * g + 1);
+    body_group_list_[fill[groups_[g].body_a]++] = static_cast<int>(2 * g);
+    body_group_list_[fill[groups_[g].body_b]++] = static_cast<int>(2 * g + 1);
   }
   body_group_span_.resize(nb);
   for (std::size_t i = 0; i < nb; ++i) {
@@ -1082,7 +1089,7 @@ void Simulation::query_wall(std::size_t body, int sphere, const WallGroup& w, co
 // clumps take the closed form in the force pass itself.
 bool Simulation::ellipsoid_contact_geometry(int group, int c, double& overlap, Vec3& normal, Vec3& point,
                                             double& r_eff) {
-  const int body_a = group_body_a_[group], body_b = group_body_b_[group];
+  const int body_a = groups_[group].body_a, body_b = groups_[group].body_b;
   const int sphere_a = cand_[c].sphere_a, sphere_b = cand_[c].sphere_b;
   const bool ea = is_ellipsoid(body_a), eb = is_ellipsoid(body_b);
   EllipsoidContact k;
@@ -1106,6 +1113,14 @@ bool Simulation::ellipsoid_contact_geometry(int group, int c, double& overlap, V
 // How many groups (geometry pass) or contacts (law pass) ahead the force pass asks for the
 // scattered records it will need.
 constexpr int kPrefetchAhead = 16;
+
+// Asks for every cache line of the records [from, to] (both included).
+template <class T>
+[[gnu::always_inline]] inline void prefetch_records(const T* from, const T* to) {
+  const auto first = reinterpret_cast<std::uintptr_t>(from) & ~std::uintptr_t{63};
+  const auto last = reinterpret_cast<std::uintptr_t>(to + 1);
+  for (std::uintptr_t p = first; p < last; p += 64) __builtin_prefetch(reinterpret_cast<const void*>(p));
+}
 
 // a x b written out: in the large force-pass functions GCC stopped inlining Eigen's cross
 // (a call per sub-contact, ~5 % of a dense step).
@@ -1135,7 +1150,7 @@ void Simulation::compute_particle_forces() {
   // its place with the history found in the previous list and adding the group's totals to its
   // two bodies' force and torque (gravity first). The list and every sum come out the same
   // whatever the thread count.
-  const int ngroups = static_cast<int>(group_body_a_.size());
+  const int ngroups = static_cast<int>(groups_.size());
   const std::size_t nb = bodies_.size();
   const Vec3 gravity = settings_.gravity;
   const int nm = materials_.size();
@@ -1193,6 +1208,12 @@ void Simulation::compute_particle_forces() {
       auto range_begin = [&](int t) { return group_split.begin(ngroups, t, team); };
       const int g_begin = range_begin(me), g_end = range_begin(me + 1);
       const double clock_geometry = omp_get_wtime();
+      // The highest body b of the groups up to the prefetch's: the groups come in order of body
+      // a, and a body's records are first needed when it appears as a group's b, which it does
+      // up to a few hundred bodies ahead of a. Each body's spheres (all of their lines) and
+      // records are asked for once, as it first appears.
+      int edge = g_begin < g_end ? groups_[g_begin].body_a : 0;
+      const int* first_sphere = bodies_.first_sphere.data();
       for (int g = g_begin; g < g_end; ++g) {
         // The spheres of a group's nearest pair lie anywhere in the sphere array (body b's most
         // of all): ask for them a few groups ahead, from the dense front records. With the law
@@ -1202,22 +1223,30 @@ void Simulation::compute_particle_forces() {
         // its load was the pass's costliest line; 4000 clumps +2-4 %, 16 000 +13-14 %.
         if (g + kPrefetchAhead < g_end) {
           const int ahead = g + kPrefetchAhead;
-          const GroupFront& front_ahead = group_front_[ahead];
+          const PairGroup& front_ahead = groups_[ahead];
+          if (const int b = front_ahead.body_b; b > edge) {
+            const int k0 = first_sphere[edge + 1], k1 = first_sphere[b + 1] - 1;
+            prefetch_records(sphere_pos + k0, sphere_pos + k1);
+            prefetch_records(sphere_rad + k0, sphere_rad + k1);
+            prefetch_records(&bodies_.position[edge + 1], &bodies_.position[b]);
+            prefetch_records(&body_moved_[edge + 1], &body_moved_[b]);
+            edge = b;
+          }
           __builtin_prefetch(&sphere_pos[front_ahead.sphere_a]);
           __builtin_prefetch(&sphere_pos[front_ahead.sphere_b]);
-          const double moved_ahead = body_moved_[group_body_a_[ahead]] + body_moved_[group_body_b_[ahead]];
-          if (front_ahead.next_gap <= moved_ahead + kGapRoundOff) __builtin_prefetch(&cand_[pair_group_start_[ahead] + 1]);
+          const double moved_ahead = body_moved_[front_ahead.body_a] + body_moved_[front_ahead.body_b];
+          if (front_ahead.next_gap <= moved_ahead + kGapRoundOff) __builtin_prefetch(&cand_[front_ahead.first_candidate + 1]);
         }
-        const int a = group_body_a_[g], b = group_body_b_[g];
+        const PairGroup& front = groups_[g];
+        const int a = front.body_a, b = front.body_b;
         const Vec3& xa = bodies_.position[a];
         const Vec3& xb = bodies_.position[b];
         const bool was_active = group_active_start_[g + 1] > group_active_start_[g];
         // Nothing touched before and the closest pair's gap is wider than the two bodies have
         // moved, or their bounding spheres are apart: no contact of the pair can touch.
         const double moved = body_moved_[a] + body_moved_[b] + kGapRoundOff;
-        const GroupFront& front = group_front_[g];
-        if (!was_active && (front.gap > moved || (xa - xb).squaredNorm() >= group_reach2_[g])) continue;
-        const int c0 = pair_group_start_[g], c1 = pair_group_start_[g + 1];
+        if (!was_active && (front.gap > moved || (xa - xb).squaredNorm() >= front.reach2)) continue;
+        const int c0 = static_cast<int>(front.first_candidate);
         const std::size_t first_found = n_found;
         auto accept = [&](int ka, int kb, const TouchingGeometry& tg) [[gnu::always_inline]] {
           if (n_found == found.size()) ensure_room(n_found + n_found / 4 + 64);
@@ -1227,7 +1256,7 @@ void Simulation::compute_particle_forces() {
         };
         if (front.gap > moved) {
           // No candidate of the group can touch (gap order): an active group ends here.
-        } else if (group_spheres_[g]) {
+        } else if (front.spheres) {
           auto sphere_pair = [&](int ka, int kb) [[gnu::always_inline]] {
             const Vec3 d = sphere_pos[ka] - sphere_pos[kb];
             const double ra = sphere_rad[ka], rb = sphere_rad[kb];
@@ -1243,12 +1272,12 @@ void Simulation::compute_particle_forces() {
           };
           sphere_pair(front.sphere_a, front.sphere_b);
           if (front.next_gap <= moved)
-            for (int c = c0 + 1; c < c1; ++c) {
+            for (int c = c0 + 1, c1 = pair_group_start_[g + 1]; c < c1; ++c) {
               if (cand_[c].gap > moved) break;  // and so are the rest (gap order)
               sphere_pair(cand_[c].sphere_a, cand_[c].sphere_b);
             }
         } else {
-          for (int c = c0; c < c1; ++c) {
+          for (int c = c0, c1 = pair_group_start_[g + 1]; c < c1; ++c) {
             if (cand_[c].gap > moved) break;
             TouchingGeometry tg;
             if (ellipsoid_contact_geometry(g, c, tg.overlap, tg.normal, tg.point, tg.r_eff))
@@ -1292,7 +1321,7 @@ void Simulation::compute_particle_forces() {
         const int g = found_at[q0].group;
         // Likewise the motion of body b of a group a few contacts ahead.
         if (q0 + kPrefetchAhead < n_found) {
-          const int b_ahead = group_body_b_[found_at[q0 + kPrefetchAhead].group];
+          const int b_ahead = groups_[found_at[q0 + kPrefetchAhead].group].body_b;
           __builtin_prefetch(&bodies_.position[b_ahead]);
           __builtin_prefetch(&bodies_.velocity[b_ahead]);
           __builtin_prefetch(&omega_[b_ahead]);
@@ -1300,7 +1329,7 @@ void Simulation::compute_particle_forces() {
         }
         std::size_t q1 = q0;
         while (q1 < n_found && found_at[q1].group == g) ++q1;
-        const int a = group_body_a_[g], b = group_body_b_[g];
+        const int a = groups_[g].body_a, b = groups_[g].body_b;
         const Vec3& xa = bodies_.position[a];
         const Vec3& xb = bodies_.position[b];
         const double ma = bodies_.mass[a], mb = bodies_.mass[b];
@@ -1440,6 +1469,15 @@ void Simulation::compute_wall_forces() {
     bool searched = false;
     const std::size_t k0 = share_begin(ncand, t, nt), k1 = share_begin(ncand, t + 1, nt);
     for (std::size_t q = k0; q < k1; ++q) {
+      // The candidates' spheres are every few bodies apart (those near a wall): too far apart
+      // for the hardware's stream prefetch, and a large bed's sphere records have left the
+      // cache since the particle pass read them.
+      if (q + kPrefetchAhead < k1) {
+        const int k_ahead = wall_candidates_[q + kPrefetchAhead][0];
+        __builtin_prefetch(&spheres_.body[k_ahead]);
+        __builtin_prefetch(&spheres_.position[k_ahead]);
+        __builtin_prefetch(&spheres_.radius[k_ahead]);
+      }
       const auto& cand = wall_candidates_[q];
       const int k = cand[0], g = cand[1], s = cand[2];
       if (wall_cand_gap_[q] > body_moved_[spheres_.body[k]] + wall_moved_[g] + kGapRoundOff) continue;
@@ -1510,6 +1548,14 @@ void Simulation::compute_wall_forces() {
       std::vector<ContactHistory*> hist;
 #pragma omp for schedule(static)  // the same wall groups on the same thread every step (see above)
       for (int gi = 0; gi < ngroups; ++gi) {
+        if (gi + kPrefetchAhead < ngroups) {  // as in the queries above
+          const WallContactState& ahead = wcontacts_[wall_group_start_[gi + kPrefetchAhead]];
+          __builtin_prefetch(&spheres_.position[ahead.sphere]);
+          __builtin_prefetch(&bodies_.position[ahead.body]);
+          __builtin_prefetch(&bodies_.velocity[ahead.body]);
+          __builtin_prefetch(&omega_[ahead.body]);
+          __builtin_prefetch(&spin_axis_[ahead.body]);
+        }
         const int c0 = wall_group_start_[gi], c1 = wall_group_start_[gi + 1];
         const int a = wcontacts_[c0].body;
         const WallGroup& w = walls_[wcontacts_[c0].group];
