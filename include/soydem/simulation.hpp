@@ -184,20 +184,23 @@ class Simulation {
   // its smallest gap) farther apart than its bodies have moved cannot touch and is not looked at.
   std::vector<double> wall_cand_gap_;
   // What the force pass's geometry loop reads of a group (one body pair), in one dense record
-  // read in order: its bodies, its nearest candidate and the gap of the next one, the bounding
-  // spheres' reach. Most groups need nothing more, and the scattered cache lines of their
-  // candidates in cand_ are not touched. The gaps are floats rounded down and the reach rounded
-  // up (32 bytes a group; a bed of single spheres has 3.3 groups a sphere): a bound taken looser
-  // only lets a few more candidates be looked at, and whether one touches is decided from the
-  // positions alone.
+  // read in order: its bodies, its two nearest candidates (sub-sphere indices within the bodies)
+  // and the gaps of the first three, the bounding spheres' reach. Most groups need nothing more,
+  // and the scattered cache lines of their candidates in cand_ are not touched. The gaps are
+  // floats rounded down and the reach rounded up (32 bytes a group; a bed of single spheres has
+  // 3.3 groups a sphere): a bound taken looser only lets a few more candidates be looked at,
+  // and whether one touches is decided from the positions alone.
   struct PairGroup {
     int body_a, body_b;
-    int sphere_a, sphere_b;  // the nearest candidate
-    float gap;               // its gap (the group's smallest)
-    float next_gap;          // the second candidate's (infinite when there is none)
-    float reach2;            // (bounding radius a + b)^2: farther apart, nothing touches
+    float gap;        // the nearest candidate's (the group's smallest)
+    float next_gap;   // the second's (infinite when there is none)
+    float next_gap2;  // the third's (likewise)
+    float reach2;     // (bounding radius a + b)^2: farther apart, nothing touches
     std::uint32_t first_candidate : 31;  // = pair_group_start_[g]
     std::uint32_t spheres : 1;           // both bodies are sphere clumps (closed-form contacts)
+    // The nearest and the second nearest candidate's sub-spheres (a template has at most 255);
+    // the second is the nearest again when there is none.
+    std::uint8_t local_a, local_b, local_a2, local_b2;
   };
   std::vector<PairGroup> groups_;  // in key order, as the candidates
   std::vector<double> body_moved_;          // largest displacement of a body's spheres since the build

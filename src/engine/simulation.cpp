@@ -910,6 +910,7 @@ void Simulation::index_contacts() {
   pair_group_start_.push_back(static_cast<int>(nc));
   const std::size_t ng = pair_group_start_.size() - 1;
   if (nc > (std::size_t{1} << 31) - 1) throw Error("neighbour build: more than 2^31 - 1 candidate pairs");
+  static_assert(sizeof(PairGroup) == 32, "two group records a cache line");
   groups_.resize(ng);
   group_active_start_.assign(ng + 1, 0);
   group_totals_.assign(pcontacts_.size(), GroupTotals{});
@@ -928,11 +929,17 @@ void Simulation::index_contacts() {
     PairGroup& pg = groups_[g];
     pg.body_a = a;
     pg.body_b = b;
-    pg.sphere_a = cand_[c0].sphere_a;
-    pg.sphere_b = cand_[c0].sphere_b;
+    const int c_end = pair_group_start_[g + 1];
+    const int c_second = c0 + 1 < c_end ? c0 + 1 : c0;
+    const int first_a = bodies_.first_sphere[a], first_b = bodies_.first_sphere[b];
+    pg.local_a = static_cast<std::uint8_t>(cand_[c0].sphere_a - first_a);
+    pg.local_b = static_cast<std::uint8_t>(cand_[c0].sphere_b - first_b);
+    pg.local_a2 = static_cast<std::uint8_t>(cand_[c_second].sphere_a - first_a);
+    pg.local_b2 = static_cast<std::uint8_t>(cand_[c_second].sphere_b - first_b);
+    constexpr float kNone = std::numeric_limits<float>::infinity();
     pg.gap = float_at_most(cand_[c0].gap);
-    pg.next_gap = c0 + 1 < pair_group_start_[g + 1] ? float_at_most(cand_[c0 + 1].gap)
-                                                    : std::numeric_limits<float>::infinity();
+    pg.next_gap = c0 + 1 < c_end ? float_at_most(cand_[c0 + 1].gap) : kNone;
+    pg.next_gap2 = c0 + 2 < c_end ? float_at_most(cand_[c0 + 2].gap) : kNone;
     pg.reach2 = float_at_least(reach * reach);
     pg.first_candidate = static_cast<std::uint32_t>(c0);
     pg.spheres = ta.kind != ShapeKind::Ellipsoid && tb.kind != ShapeKind::Ellipsoid;
@@ -1232,10 +1239,10 @@ void Simulation::compute_particle_forces() {
             prefetch_records(&body_moved_[edge + 1], &body_moved_[b]);
             edge = b;
           }
-          __builtin_prefetch(&sphere_pos[front_ahead.sphere_a]);
-          __builtin_prefetch(&sphere_pos[front_ahead.sphere_b]);
+          __builtin_prefetch(&sphere_pos[first_sphere[front_ahead.body_a] + front_ahead.local_a]);
+          __builtin_prefetch(&sphere_pos[first_sphere[front_ahead.body_b] + front_ahead.local_b]);
           const double moved_ahead = body_moved_[front_ahead.body_a] + body_moved_[front_ahead.body_b];
-          if (front_ahead.next_gap <= moved_ahead + kGapRoundOff) __builtin_prefetch(&cand_[front_ahead.first_candidate + 1]);
+          if (front_ahead.next_gap2 <= moved_ahead + kGapRoundOff) __builtin_prefetch(&cand_[front_ahead.first_candidate + 2]);
         }
         const PairGroup& front = groups_[g];
         const int a = front.body_a, b = front.body_b;
@@ -1270,9 +1277,11 @@ void Simulation::compute_particle_forces() {
             tg.r_eff = ra * rb / reach;
             accept(ka, kb, tg);
           };
-          sphere_pair(front.sphere_a, front.sphere_b);
-          if (front.next_gap <= moved)
-            for (int c = c0 + 1, c1 = pair_group_start_[g + 1]; c < c1; ++c) {
+          const int first_a = first_sphere[a], first_b = first_sphere[b];
+          sphere_pair(first_a + front.local_a, first_b + front.local_b);
+          if (front.next_gap <= moved) sphere_pair(first_a + front.local_a2, first_b + front.local_b2);
+          if (front.next_gap2 <= moved)
+            for (int c = c0 + 2, c1 = pair_group_start_[g + 1]; c < c1; ++c) {
               if (cand_[c].gap > moved) break;  // and so are the rest (gap order)
               sphere_pair(cand_[c].sphere_a, cand_[c].sphere_b);
             }
