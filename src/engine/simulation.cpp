@@ -904,12 +904,12 @@ void Simulation::index_contacts() {
     wall_cand_gap_.assign(wall_candidates_.size(), -std::numeric_limits<double>::infinity());
   auto body_a_of = [&](std::uint64_t key) { return static_cast<int>(key >> 40); };
   auto body_b_of = [&](std::uint64_t key) { return static_cast<int>((key >> 16) & kMaxBodies); };
+  if (nc > (std::size_t{1} << 31) - 1) throw Error("neighbour build: more than 2^31 - 1 candidate pairs");
   pair_group_start_.clear();
   for (std::size_t c = 0; c < nc; ++c)
     if (c == 0 || (cand_key_[c] >> 16) != (cand_key_[c - 1] >> 16)) pair_group_start_.push_back(static_cast<int>(c));
   pair_group_start_.push_back(static_cast<int>(nc));
   const std::size_t ng = pair_group_start_.size() - 1;
-  if (nc > (std::size_t{1} << 31) - 1) throw Error("neighbour build: more than 2^31 - 1 candidate pairs");
   static_assert(sizeof(PairGroup) == 32, "two group records a cache line");
   groups_.resize(ng);
   group_active_start_.assign(ng + 1, 0);
@@ -1219,15 +1219,16 @@ void Simulation::compute_particle_forces() {
       // a, and a body's records are first needed when it appears as a group's b, which it does
       // up to a few hundred bodies ahead of a. Each body's spheres (all of their lines) and
       // records are asked for once, as it first appears.
-      int edge = g_begin < g_end ? groups_[g_begin].body_a : 0;
+      int edge = g_begin < g_end ? groups_[g_begin].body_a - 1 : 0;
       const int* first_sphere = bodies_.first_sphere.data();
       for (int g = g_begin; g < g_end; ++g) {
         // The spheres of a group's nearest pair lie anywhere in the sphere array (body b's most
-        // of all): ask for them a few groups ahead, from the dense front records. With the law
+        // of all): ask for them a few groups ahead, from the dense group records (with the law
         // pass's prefetch below: 16 000 clumps +9.5 % while the machine's memory was slow, no
-        // change while it was not; 4000 clumps +2-3 %. Likewise the group's second candidate
-        // when it will be looked at (the same test as below, without the bounding spheres):
-        // its load was the pass's costliest line; 4000 clumps +2-4 %, 16 000 +13-14 %.
+        // change while it was not; 4000 clumps +2-3 %); likewise the new bodies' records as
+        // they appear (above; 16 000 clumps +7.6 % with the wall pass's, 4000 unchanged), and
+        // a group's third candidate when it will be looked at, the first one not in its record
+        // (without it the pass took 1.95 s instead of 1.36 at 16 000 clumps; bench/RESULTS.md).
         if (g + kPrefetchAhead < g_end) {
           const int ahead = g + kPrefetchAhead;
           const PairGroup& front_ahead = groups_[ahead];
