@@ -1419,8 +1419,10 @@ void Simulation::compute_particle_forces() {
       group_split.record(me, team, busy, g_end - g_begin);
       if (team == 1) return;
       // The ranges' bounds once: a division per body and bound (share_begin) made this loop the
-      // second thread's longest wait at the step's end.
-      std::vector<int> range_at(static_cast<std::size_t>(team) + 1);
+      // second thread's longest wait at the step's end. Kept per thread like the buffers above
+      // (no allocation a step).
+      static thread_local std::vector<int> range_at;
+      range_at.resize(static_cast<std::size_t>(team) + 1);
       for (int t = 0; t <= team; ++t) range_at[static_cast<std::size_t>(t)] = range_begin(t);
 #pragma omp barrier
       // Bodies with groups on two threads' ranges (near a boundary), in the same order.
