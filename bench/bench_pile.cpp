@@ -284,7 +284,7 @@ Timing time_run(const Options& o, const State& st, int threads) {
   for (int i = 0; i < o.steps; ++i) sim->step();
   const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const auto c1 = cpu_seconds();
-  const std::size_t pp = sim->particle_contacts().size();
+  const std::size_t pp = sim->particle_contact_count();
   double z_max = 0;
   for (std::size_t k = 0; k < sim->spheres().size(); ++k)
     z_max = std::max(z_max, sim->spheres().position[k].z() + sim->spheres().radius[k]);

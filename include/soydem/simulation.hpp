@@ -66,7 +66,9 @@ struct SphereArrays {
 
 // One touching particle-particle contact (two sub-spheres of two bodies, or two ellipsoids).
 // particle_contacts() lists exactly the touching ones, sorted by key; a contact that stops
-// touching leaves the list and its history with it.
+// touching leaves the list and its history with it. The engine keeps only the key, history and
+// force of each (what a step needs); the rest is derived from them and the sphere positions of
+// the last force evaluation when the list is asked for.
 struct ParticleContact {
   std::uint64_t key = 0;   // (body_a, body_b, local sphere a, local sphere b), a < b
   int sphere_a = 0, sphere_b = 0;
@@ -124,7 +126,10 @@ class Simulation {
   const BodyArrays& bodies() const { return bodies_; }
   BodyArrays& bodies_mutable() { return bodies_; }
   const SphereArrays& spheres() const { return spheres_; }
-  const std::vector<ParticleContact>& particle_contacts() const { return pcontacts_; }
+  // Built on the first call after a step (or a restore, sort or removal) and kept until the
+  // next: not to be called from two threads at once.
+  const std::vector<ParticleContact>& particle_contacts() const;
+  std::size_t particle_contact_count() const { return pcontacts_.size(); }  // without building the list
   const std::vector<WallContactState>& wall_contacts() const { return wcontacts_; }
   std::size_t touching_contact_count() const;
   // Sub-sphere pairs within reach (radii + skin) found by the last neighbour build.
@@ -162,8 +167,18 @@ class Simulation {
   std::vector<WallGroup> walls_;
   BodyArrays bodies_;
   SphereArrays spheres_;
-  // Touching particle contacts, sorted by key (the active list; rebuilt every step in order).
-  std::vector<ParticleContact> pcontacts_, pcontacts_next_;
+  // Touching particle contacts, sorted by key (the active list; rebuilt every step in order):
+  // what the step needs of each, 80 bytes where a whole ParticleContact is 128. The law pass
+  // reads the last step's list and writes the next at every step, and those two streams were
+  // most of its memory traffic.
+  struct ContactState {
+    std::uint64_t key = 0;  // as ParticleContact::key
+    ContactHistory history;
+    Vec3 force{Vec3::Zero()};  // on body a at the last evaluation
+  };
+  std::vector<ContactState> pcontacts_, pcontacts_next_;
+  mutable std::vector<ParticleContact> contact_report_;  // particle_contacts(), derived from pcontacts_
+  mutable bool contact_report_current_ = false;
   // Candidates from the neighbour build: compact arrays, grouped by body pair (pairs in key
   // order), in gap order inside a group. Group g (one body
   // pair) owns candidates [pair_group_start_[g], pair_group_start_[g+1]) and active contacts
@@ -247,8 +262,8 @@ class Simulation {
   Ellipsoid world_ellipsoid(std::size_t slot) const;
   void query_wall(std::size_t body, int sphere, const WallGroup& w, const WallShape& shape, double margin,
                   std::vector<WallContact>& out) const;
-  bool ellipsoid_contact_geometry(int group, int candidate, double& overlap, Vec3& normal, Vec3& point,
-                                  double& r_eff);
+  bool ellipsoid_contact_geometry(int body_a, int body_b, int sphere_a, int sphere_b, double& warm_start,
+                                  double& overlap, Vec3& normal, Vec3& point, double& r_eff) const;
   void update_sphere_positions();
   bool update_motion_bounds();  // fills body_moved_/wall_moved_; true when the skin is used up
   void rebuild_neighbours();

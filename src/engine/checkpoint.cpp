@@ -166,7 +166,9 @@ void Simulation::save_state(std::string& bytes) const {
   for (const auto& t : templates_) o(static_cast<std::uint64_t>(t.spheres.size()), t.mass);
   o(static_cast<std::uint64_t>(walls_.size()), static_cast<std::uint64_t>(materials_.size()));
   o(dt_info_, skin_, time_, step_, rebuilds_, next_id_, prepared_, need_rebuild_);
-  o(bodies_, spheres_, pcontacts_);
+  // The contacts as format 2 keeps them, whole records (their point and overlap are derived,
+  // and not read back).
+  o(bodies_, spheres_, particle_contacts());
   {
     // The file keeps one array per field (format unchanged).
     std::vector<int> cand_a, cand_b;
@@ -251,6 +253,13 @@ void Simulation::restore_state(std::string_view bytes) {
     check_sphere(c.sphere_b);
     check_body(c.body_a);
     check_body(c.body_b);
+    // The engine keeps the key alone (and derives the rest from it): it must name these spheres.
+    if (sp.body[c.sphere_a] != c.body_a || sp.body[c.sphere_b] != c.body_b ||
+        (c.key >> 40) != static_cast<std::uint64_t>(c.body_a) ||
+        ((c.key >> 16) & 0xffffff) != static_cast<std::uint64_t>(c.body_b) ||
+        ((c.key >> 8) & 0xff) != static_cast<std::uint64_t>(c.sphere_a - b.first_sphere[c.body_a]) ||
+        (c.key & 0xff) != static_cast<std::uint64_t>(c.sphere_b - b.first_sphere[c.body_b]))
+      bad("contact key");
   }
   // Contacts must come as the neighbour build leaves them: sorted by key, keys matching bodies.
   for (std::size_t c = 0; c < pc.size(); ++c) {
@@ -321,7 +330,9 @@ void Simulation::restore_state(std::string_view bytes) {
   s.need_rebuild_ = need_rebuild;
   s.bodies_ = std::move(b);
   s.spheres_ = std::move(sp);
-  s.pcontacts_ = std::move(pc);
+  s.pcontacts_.resize(pc.size());
+  for (std::size_t c = 0; c < pc.size(); ++c) s.pcontacts_[c] = {pc[c].key, pc[c].history, pc[c].force};
+  s.contact_report_current_ = false;
   s.cand_key_ = std::move(cand_key);
   s.cand_.resize(cand_a.size());
   for (std::size_t c = 0; c < cand_a.size(); ++c) s.cand_[c] = {cand_a[c], cand_b[c], cand_gap[c]};

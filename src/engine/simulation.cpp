@@ -124,6 +124,10 @@ std::uint64_t pair_key(int body_a, int body_b, int local_a, int local_b) {
   return (static_cast<std::uint64_t>(body_a) << 40) | (static_cast<std::uint64_t>(body_b) << 16) |
          (static_cast<std::uint64_t>(local_a) << 8) | static_cast<std::uint64_t>(local_b);
 }
+int body_a_of(std::uint64_t key) { return static_cast<int>(key >> 40); }
+int body_b_of(std::uint64_t key) { return static_cast<int>((key >> 16) & kMaxBodies); }
+int local_a_of(std::uint64_t key) { return static_cast<int>((key >> 8) & 0xff); }
+int local_b_of(std::uint64_t key) { return static_cast<int>(key & 0xff); }
 
 // A sphere pair found by the neighbour search, before it becomes a ParticleContact.
 struct Candidate {
@@ -266,18 +270,15 @@ std::size_t Simulation::remove_bodies(const std::function<bool(std::size_t)>& pr
   spheres_ = std::move(s);
   // Contacts of removed bodies go; the others keep their history. Slots keep their order,
   // so the re-keyed lists stay sorted.
-  std::vector<ParticleContact> kept_p;
+  std::vector<ContactState> kept_p;
   for (auto c : pcontacts_) {
-    if (new_slot[c.body_a] < 0 || new_slot[c.body_b] < 0) continue;
-    c.body_a = new_slot[c.body_a];
-    c.body_b = new_slot[c.body_b];
-    c.sphere_a = new_sphere[c.sphere_a];
-    c.sphere_b = new_sphere[c.sphere_b];
-    c.key = pair_key(c.body_a, c.body_b, c.sphere_a - bodies_.first_sphere[c.body_a],
-                     c.sphere_b - bodies_.first_sphere[c.body_b]);
+    const int a = new_slot[body_a_of(c.key)], bb = new_slot[body_b_of(c.key)];
+    if (a < 0 || bb < 0) continue;
+    c.key = pair_key(a, bb, local_a_of(c.key), local_b_of(c.key));
     kept_p.push_back(c);
   }
   pcontacts_ = std::move(kept_p);
+  contact_report_current_ = false;
   std::vector<WallContactState> kept_w;
   for (auto c : wcontacts_) {
     if (new_slot[c.body] < 0) continue;
@@ -622,23 +623,22 @@ void Simulation::spatial_sort() {
   }
   bodies_ = std::move(b);
   spheres_ = std::move(s);
-  // Re-key the contacts to the new slots so their history carries over.
+  // Re-key the contacts to the new slots so their history carries over (a body's local sphere
+  // indices stay).
   for (auto& c : pcontacts_) {
-    int a = new_slot[c.body_a], bb = new_slot[c.body_b];
-    int sa = new_sphere[c.sphere_a], sb = new_sphere[c.sphere_b];
+    int a = new_slot[body_a_of(c.key)], bb = new_slot[body_b_of(c.key)];
+    int la = local_a_of(c.key), lb = local_b_of(c.key);
     if (a > bb) {
       std::swap(a, bb);
-      std::swap(sa, sb);
+      std::swap(la, lb);
       c.history.tangential = -c.history.tangential;  // the normal flips with the order
       c.history.rolling = -c.history.rolling;
+      c.force = -c.force;
     }
-    c.body_a = a;
-    c.body_b = bb;
-    c.sphere_a = sa;
-    c.sphere_b = sb;
-    c.key = pair_key(a, bb, sa - bodies_.first_sphere[a], sb - bodies_.first_sphere[bb]);
+    c.key = pair_key(a, bb, la, lb);
   }
   std::sort(pcontacts_.begin(), pcontacts_.end(), [](const auto& x, const auto& y) { return x.key < y.key; });
+  contact_report_current_ = false;
   cand_key_.clear();  // rebuilt right after the sort (ellipsoid warm starts restart cold)
   cand_.clear();
   for (auto& c : wcontacts_) {
@@ -902,8 +902,6 @@ void Simulation::index_contacts() {
   if (cand_.size() != nc) throw std::logic_error("candidate arrays out of step");
   if (wall_cand_gap_.size() != wall_candidates_.size())
     wall_cand_gap_.assign(wall_candidates_.size(), -std::numeric_limits<double>::infinity());
-  auto body_a_of = [&](std::uint64_t key) { return static_cast<int>(key >> 40); };
-  auto body_b_of = [&](std::uint64_t key) { return static_cast<int>((key >> 16) & kMaxBodies); };
   if (nc > (std::size_t{1} << 31) - 1) throw Error("neighbour build: more than 2^31 - 1 candidate pairs");
   pair_group_start_.clear();
   for (std::size_t c = 0; c < nc; ++c)
@@ -1091,18 +1089,16 @@ void Simulation::query_wall(std::size_t body, int sphere, const WallGroup& w, co
   }
 }
 
-// Overlap, normal (from b to a), contact point and Hertz radius of one candidate pair of a group
-// with an ellipsoid (src/geometry/ellipsoid*); false when not touching. Groups of two sphere
-// clumps take the closed form in the force pass itself.
-bool Simulation::ellipsoid_contact_geometry(int group, int c, double& overlap, Vec3& normal, Vec3& point,
-                                            double& r_eff) {
-  const int body_a = groups_[group].body_a, body_b = groups_[group].body_b;
-  const int sphere_a = cand_[c].sphere_a, sphere_b = cand_[c].sphere_b;
+// Overlap, normal (from b to a), contact point and Hertz radius of one candidate pair with an
+// ellipsoid (src/geometry/ellipsoid*); false when not touching. `warm_start` is the pair's last
+// solution, updated. Two sphere clumps take the closed form (sphere_pair_geometry).
+bool Simulation::ellipsoid_contact_geometry(int body_a, int body_b, int sphere_a, int sphere_b, double& warm_start,
+                                            double& overlap, Vec3& normal, Vec3& point, double& r_eff) const {
   const bool ea = is_ellipsoid(body_a), eb = is_ellipsoid(body_b);
   EllipsoidContact k;
   if (ea && eb) {
-    k = ellipsoid_ellipsoid_contact(world_ellipsoid(body_a), world_ellipsoid(body_b), 0.0, cand_warm_[c]);
-    cand_warm_[c] = k.warm_start;
+    k = ellipsoid_ellipsoid_contact(world_ellipsoid(body_a), world_ellipsoid(body_b), 0.0, warm_start);
+    warm_start = k.warm_start;
   } else if (ea) {
     k = ellipsoid_sphere_contact(world_ellipsoid(body_a), spheres_.position[sphere_b], spheres_.radius[sphere_b]);
   } else {
@@ -1144,6 +1140,21 @@ struct TouchingGeometry {
   Vec3 normal, point;
   double overlap, r_eff;
 };
+
+// Two spheres' contact (normal from b to a, the point midway through the overlap); false when
+// apart or concentric. The force pass's and the contact report's one formula.
+[[gnu::always_inline]] inline bool sphere_pair_geometry(const Vec3& pa, const Vec3& pb, double ra, double rb,
+                                                        TouchingGeometry& tg) {
+  const Vec3 d = pa - pb;
+  const double dist2 = d.squaredNorm(), reach = ra + rb;
+  if (dist2 >= reach * reach || dist2 == 0.0) return false;
+  const double dist = std::sqrt(dist2);
+  tg.overlap = reach - dist;
+  tg.normal = d / dist;
+  tg.point = pb + (rb - 0.5 * tg.overlap) * tg.normal;
+  tg.r_eff = ra * rb / reach;
+  return true;
+}
 
 struct TouchingAt {
   int group, sphere_a, sphere_b;
@@ -1266,17 +1277,9 @@ void Simulation::compute_particle_forces() {
           // No candidate of the group can touch (gap order): an active group ends here.
         } else if (front.spheres) {
           auto sphere_pair = [&](int ka, int kb) [[gnu::always_inline]] {
-            const Vec3 d = sphere_pos[ka] - sphere_pos[kb];
-            const double ra = sphere_rad[ka], rb = sphere_rad[kb];
-            const double dist2 = d.squaredNorm(), reach = ra + rb;
-            if (dist2 >= reach * reach || dist2 == 0.0) return;
             TouchingGeometry tg;
-            const double dist = std::sqrt(dist2);
-            tg.overlap = reach - dist;
-            tg.normal = d / dist;
-            tg.point = sphere_pos[kb] + (rb - 0.5 * tg.overlap) * tg.normal;
-            tg.r_eff = ra * rb / reach;
-            accept(ka, kb, tg);
+            if (sphere_pair_geometry(sphere_pos[ka], sphere_pos[kb], sphere_rad[ka], sphere_rad[kb], tg))
+              accept(ka, kb, tg);
           };
           const int first_a = first_sphere[a], first_b = first_sphere[b];
           sphere_pair(first_a + front.local_a, first_b + front.local_b);
@@ -1290,7 +1293,8 @@ void Simulation::compute_particle_forces() {
           for (int c = c0, c1 = pair_group_start_[g + 1]; c < c1; ++c) {
             if (cand_[c].gap > moved) break;
             TouchingGeometry tg;
-            if (ellipsoid_contact_geometry(g, c, tg.overlap, tg.normal, tg.point, tg.r_eff))
+            if (ellipsoid_contact_geometry(a, b, cand_[c].sphere_a, cand_[c].sphere_b, cand_warm_[c], tg.overlap,
+                                           tg.normal, tg.point, tg.r_eff))
               accept(cand_[c].sphere_a, cand_[c].sphere_b, tg);
           }
         }
@@ -1358,18 +1362,13 @@ void Simulation::compute_particle_forces() {
         int old = group_active_start_[g];
         const int old_end = group_active_start_[g + 1];
         for (std::size_t q = q0; q < q1; ++q) {
-          ParticleContact& pc = pcontacts_next_[new_start[g] + static_cast<int>(q - q0)];
-          pc.sphere_a = found_at[q].sphere_a;
-          pc.sphere_b = found_at[q].sphere_b;
+          ContactState& pc = pcontacts_next_[new_start[g] + static_cast<int>(q - q0)];
           // The key from data already in cache, rather than one more scattered load.
-          pc.key = pair_key(a, b, pc.sphere_a - bodies_.first_sphere[a], pc.sphere_b - bodies_.first_sphere[b]);
-          pc.body_a = a;
-          pc.body_b = b;
+          pc.key = pair_key(a, b, found_at[q].sphere_a - bodies_.first_sphere[a],
+                            found_at[q].sphere_b - bodies_.first_sphere[b]);
           while (old < old_end && pcontacts_[old].key < pc.key) ++old;
           pc.history = old < old_end && pcontacts_[old].key == pc.key ? pcontacts_[old].history : ContactHistory{};
           const TouchingGeometry& tg = found[q];
-          pc.overlap = tg.overlap;
-          pc.point = tg.point;
           SubContact& s = sub[q - q0];
           s.kin.overlap = tg.overlap;
           s.kin.normal = tg.normal;
@@ -1453,6 +1452,7 @@ void Simulation::compute_particle_forces() {
     });
   });
   std::swap(pcontacts_, pcontacts_next_);
+  contact_report_current_ = false;
   group_active_start_ = std::move(new_start);
   group_split.rebalance();
 }
@@ -1690,6 +1690,37 @@ double Simulation::kinetic_energy() const {
   double e = 0;
   for (std::size_t i = 0; i < bodies_.size(); ++i) e += kinetic_energy(i);
   return e;
+}
+
+const std::vector<ParticleContact>& Simulation::particle_contacts() const {
+  if (contact_report_current_ && contact_report_.size() == pcontacts_.size()) return contact_report_;
+  contact_report_.resize(pcontacts_.size());
+  for (std::size_t i = 0; i < pcontacts_.size(); ++i) {
+    const ContactState& cs = pcontacts_[i];
+    ParticleContact& pc = contact_report_[i];
+    pc.key = cs.key;
+    pc.body_a = body_a_of(cs.key);
+    pc.body_b = body_b_of(cs.key);
+    pc.sphere_a = bodies_.first_sphere[pc.body_a] + local_a_of(cs.key);
+    pc.sphere_b = bodies_.first_sphere[pc.body_b] + local_b_of(cs.key);
+    pc.history = cs.history;
+    pc.force = cs.force;
+    // The geometry again from the positions of the evaluation (they change only at the next
+    // step's); an ellipsoid pair's from a cold start of the same solver (its tolerance apart).
+    TouchingGeometry tg{Vec3::Zero(), Vec3::Zero(), 0.0, 0.0};
+    if (!is_ellipsoid(pc.body_a) && !is_ellipsoid(pc.body_b)) {
+      sphere_pair_geometry(spheres_.position[pc.sphere_a], spheres_.position[pc.sphere_b], spheres_.radius[pc.sphere_a],
+                           spheres_.radius[pc.sphere_b], tg);
+    } else {
+      double warm = kEllipsoidColdStart;
+      ellipsoid_contact_geometry(pc.body_a, pc.body_b, pc.sphere_a, pc.sphere_b, warm, tg.overlap, tg.normal, tg.point,
+                                 tg.r_eff);
+    }
+    pc.overlap = tg.overlap;
+    pc.point = tg.point;
+  }
+  contact_report_current_ = true;
+  return contact_report_;
 }
 
 std::size_t Simulation::touching_contact_count() const {

@@ -15,6 +15,7 @@ namespace fs = std::filesystem;
 namespace {
 
 const double kDuration = 0.05;
+const double kSettledEnough = 0.045;  // the pile's bodies touch each other by then
 const std::string kOutputs = "  trajectories: 0.004\n  contacts: 0.01\n  vtk: 0.01\n";
 
 struct FinalState {
@@ -152,6 +153,59 @@ TEST(RunCheckpoint, InProcessSaveRestoreContinuesIdentically) {
   b.sim->run_until(0.04);
   expect_bit_identical(final_state(*a.sim), final_state(*b.sim));
   EXPECT_EQ(a.sim->particle_contacts().size(), b.sim->particle_contacts().size());
+}
+
+TEST(RunCheckpoint, ContactWhoseKeyDoesNotNameItsSpheresIsRefused) {
+  // The engine keeps a contact's key alone and derives its bodies and spheres from it, so a
+  // state whose key disagrees with the spheres stored beside it must not be taken.
+  Scenario a = load_scenario_text(runtest::pile_scenario(kDuration), "pile.yaml");
+  a.sim->run_until(kSettledEnough);
+  ASSERT_FALSE(a.sim->particle_contacts().empty());
+  const ParticleContact c = a.sim->particle_contacts().front();
+  std::string bytes = a.sim->save_state();
+  char key_bytes[sizeof c.key];
+  std::memcpy(key_bytes, &c.key, sizeof c.key);
+  const std::size_t at = bytes.find(std::string(key_bytes, sizeof key_bytes));
+  ASSERT_NE(at, std::string::npos);
+  // The record: the key, then sphere a (an int). Another sphere of the same body for a.
+  int sphere_a = 0;
+  std::memcpy(&sphere_a, &bytes[at + sizeof c.key], sizeof sphere_a);
+  ASSERT_EQ(sphere_a, c.sphere_a);
+  const BodyArrays& b = a.sim->bodies();
+  const int other = c.sphere_a + 1 < b.first_sphere[c.body_a + 1] ? c.sphere_a + 1 : c.sphere_a - 1;
+  std::memcpy(&bytes[at + sizeof c.key], &other, sizeof other);
+  Scenario r = load_scenario_text(runtest::pile_scenario(kDuration), "pile.yaml");
+  try {
+    r.sim->restore_state(bytes);
+    FAIL() << "a contact key that names other spheres was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("contact key"), std::string::npos) << e.what();
+  }
+}
+
+TEST(RunCheckpoint, ContactListAfterRestoreIsTheSame) {
+  // particle_contacts() is derived from the engine's contact state and the sphere positions:
+  // after a restore it lists the same contacts with the same numbers as the original.
+  Scenario a = load_scenario_text(runtest::pile_scenario(kDuration), "pile.yaml");
+  a.sim->run_until(kSettledEnough);
+  Scenario b = load_scenario_text(runtest::pile_scenario(kDuration), "pile.yaml");
+  b.sim->restore_state(a.sim->save_state());
+  const auto& ca = a.sim->particle_contacts();
+  const auto& cb = b.sim->particle_contacts();
+  ASSERT_EQ(ca.size(), cb.size());
+  ASSERT_FALSE(ca.empty());
+  for (std::size_t i = 0; i < ca.size(); ++i) {
+    EXPECT_EQ(ca[i].key, cb[i].key);
+    EXPECT_EQ(ca[i].sphere_a, cb[i].sphere_a);
+    EXPECT_EQ(ca[i].sphere_b, cb[i].sphere_b);
+    EXPECT_EQ(ca[i].body_a, cb[i].body_a);
+    EXPECT_EQ(ca[i].body_b, cb[i].body_b);
+    EXPECT_EQ(ca[i].force, cb[i].force);
+    EXPECT_EQ(ca[i].point, cb[i].point);
+    EXPECT_EQ(ca[i].overlap, cb[i].overlap);
+    EXPECT_EQ(ca[i].history.tangential, cb[i].history.tangential);
+    EXPECT_GT(ca[i].overlap, 0.0);
+  }
 }
 
 TEST(RunCheckpoint, SaveStateIntoAReusedBufferGivesTheSameBytesInPlace) {
