@@ -243,6 +243,7 @@ class Simulation {
   std::vector<WallContactState> wcontacts_, wcontacts_next_;
   std::vector<std::vector<WallContactState>> wall_chunks_;  // per-thread wall queries, in candidate order
   std::vector<int> wall_group_start_;      // wall contacts of one (body, group)
+  std::vector<std::vector<int>> wall_chunk_starts_;  // per thread: its part of wall_group_start_
   struct WallReaction {
     Vec3 force{Vec3::Zero()}, torque{Vec3::Zero()};
   };

@@ -1468,6 +1468,9 @@ void Simulation::compute_wall_forces() {
   const int nthreads = ncand >= 512 ? std::max(1, omp_get_max_threads()) : 1;
   if (static_cast<int>(wall_chunks_.size()) < nthreads) wall_chunks_.resize(nthreads);
   std::vector<std::size_t> chunk_size(static_cast<std::size_t>(nthreads), 0);
+  // Each chunk's last contact's (body, group), for the next chunk's first group start.
+  std::vector<std::array<int, 2>> chunk_last(static_cast<std::size_t>(nthreads), {-1, -1});
+  if (static_cast<int>(wall_chunk_starts_.size()) < nthreads) wall_chunk_starts_.resize(nthreads);
   maybe_parallel(nthreads > 1, [&] {
     const int t = omp_get_thread_num(), nt = omp_get_num_threads();
     // The threads' list headers sit side by side in wall_chunks_ (one cache line): pushing
@@ -1527,6 +1530,7 @@ void Simulation::compute_wall_forces() {
     // each waited for the line to come back, and its queries took three times as long as on a
     // warm list (timed twice in a row).
     chunk_size[t] = out.size();
+    if (!out.empty()) chunk_last[t] = {out.back().body, out.back().group};
 #pragma omp barrier
 #pragma omp single
     {
@@ -1537,13 +1541,27 @@ void Simulation::compute_wall_forces() {
     std::size_t offset = 0;
     for (int u = 0; u < t; ++u) offset += chunk_size[u];
     std::copy(out.begin(), out.end(), wcontacts_next_.begin() + static_cast<std::ptrdiff_t>(offset));
+    // The starts of the (body, wall group) runs among this thread's own contacts, from its own
+    // list: when the master found them all in the joined list, it read the other thread's
+    // contacts, whose lines that thread then had to take back to write their forces (its half of
+    // the wall law took 2.5 times as long as the master's).
+    std::array<int, 2> prev{-1, -1};
+    for (int u = t - 1; u >= 0 && prev[0] < 0; --u) prev = chunk_last[u];
+    std::vector<int> starts;
+    starts.swap(wall_chunk_starts_[t]);  // keeps the capacity; a local list (see `out` above)
+    starts.clear();
+    for (std::size_t c = 0; c < out.size(); ++c) {
+      const std::array<int, 2> here{out[c].body, out[c].group};
+      if (here != prev) starts.push_back(static_cast<int>(offset + c));
+      prev = here;
+    }
+    wall_chunk_starts_[t].swap(starts);
     wall_chunks_[t].swap(out);
   });
   std::swap(wcontacts_, wcontacts_next_);
   wall_group_start_.clear();
-  for (std::size_t c = 0; c < wcontacts_.size(); ++c)
-    if (c == 0 || wcontacts_[c].body != wcontacts_[c - 1].body || wcontacts_[c].group != wcontacts_[c - 1].group)
-      wall_group_start_.push_back(static_cast<int>(c));
+  for (int t = 0; t < nthreads; ++t)
+    wall_group_start_.insert(wall_group_start_.end(), wall_chunk_starts_[t].begin(), wall_chunk_starts_[t].end());
   wall_group_start_.push_back(static_cast<int>(wcontacts_.size()));
 
   const int nm = materials_.size();

@@ -83,6 +83,49 @@ TEST(Determinism, ClumpPileIsBitIdenticalOnOneAndTwoThreads) {
   EXPECT_EQ(differences(a, b), 0);
 }
 
+// With `multi_contact: restitution` a (body, wall group) pair's contacts are evaluated as one
+// group (their damping rescaled together), so the groups must be the same on any thread count.
+// 401 rods of three equal spheres lie on a floor, each touching it with all three: the wall
+// queries run in parallel (1203 floor candidates, over 512) and each thread finds the group
+// starts among its own contacts; the threads' even shares of the candidates split a rod's run.
+TEST(Determinism, WallContactGroupsAreTheSameOnOneAndTwoThreads) {
+  auto run = [](int threads) {
+    SimulationSettings s;
+    s.threads = threads;
+    s.contact.multi_contact = MultiContact::Restitution;
+    Simulation sim(s);
+    const int grain = add_material(sim, "grain", 1213, 5e6, 0.4);
+    const int wall = add_material(sim, "wall", 7850, 1e9, 0.3);
+    sim.materials().set_pair(grain, grain, coefficients(0.56, 0.2, 0.03));
+    sim.materials().set_pair(grain, wall, coefficients(0.7, 0.25, 0.05));
+    ParticleModel rod;
+    rod.name = "user";
+    rod.label = "rod of three";
+    for (int k = -1; k <= 1; ++k) rod.spheres.push_back({Vec3(0.003 * k, 0, 0), 0.002});
+    const int t = sim.add_template(make_body_template(rod, 1213, grain));
+    add_plane_box(sim, wall, 0.2, false);
+    const Quat flat = sim.templates()[t].shape_to_principal.inverse();  // the rod's axis along x
+    std::mt19937_64 rng(11);
+    std::uniform_real_distribution<double> u(-1.0, 1.0);
+    for (int i = 0; i < 401; ++i) {
+      const Vec3 x(0.02 + 0.0095 * (i % 16), 0.02 + 0.0055 * (i / 16), 0.002 - 2e-6);
+      sim.add_body(t, x, flat, 0.002 * Vec3(u(rng), u(rng), 0.0));
+    }
+    for (int i = 0; i < 200; ++i) sim.step();
+    std::size_t runs_of_three = 0;
+    const auto& wc = sim.wall_contacts();
+    for (std::size_t c = 2; c < wc.size(); ++c)
+      runs_of_three += wc[c].body == wc[c - 2].body && wc[c].group == wc[c - 2].group;
+    EXPECT_GT(runs_of_three, 300u);
+    std::vector<Vec3> v;
+    for (std::int64_t id = 0; id < 401; ++id) v.push_back(sim.bodies().velocity[sim.slot_of(id)]);
+    return std::make_pair(v, sim.wall_groups()[0].force);
+  };
+  const auto a = run(1), b = run(2);
+  EXPECT_EQ(a.first, b.first);
+  EXPECT_EQ(a.second, b.second);
+}
+
 TEST(Determinism, LargeSpherePileIsBitIdenticalOnOneAndTwoThreads) {
   const State a = run_pile(2100, 0, 1, 400);
   const State b = run_pile(2100, 0, 2, 400);
