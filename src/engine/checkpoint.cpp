@@ -6,6 +6,8 @@
 // array of numbers or Vec3 in one piece, which gives the same bytes.
 #include "soydem/simulation.hpp"
 
+#include "engine/contact_key.hpp"
+
 #include <fmt/core.h>
 
 #include <concepts>
@@ -255,10 +257,9 @@ void Simulation::restore_state(std::string_view bytes) {
     check_body(c.body_b);
     // The engine keeps the key alone (and derives the rest from it): it must name these spheres.
     if (sp.body[c.sphere_a] != c.body_a || sp.body[c.sphere_b] != c.body_b ||
-        (c.key >> 40) != static_cast<std::uint64_t>(c.body_a) ||
-        ((c.key >> 16) & 0xffffff) != static_cast<std::uint64_t>(c.body_b) ||
-        ((c.key >> 8) & 0xff) != static_cast<std::uint64_t>(c.sphere_a - b.first_sphere[c.body_a]) ||
-        (c.key & 0xff) != static_cast<std::uint64_t>(c.sphere_b - b.first_sphere[c.body_b]))
+        engine::body_a_of(c.key) != c.body_a || engine::body_b_of(c.key) != c.body_b ||
+        engine::local_a_of(c.key) != c.sphere_a - b.first_sphere[c.body_a] ||
+        engine::local_b_of(c.key) != c.sphere_b - b.first_sphere[c.body_b])
       bad("contact key");
   }
   // Contacts must come as the neighbour build leaves them: sorted by key, keys matching bodies.
@@ -283,9 +284,9 @@ void Simulation::restore_state(std::string_view bytes) {
     if (c > 0 && (cand_key[c - 1] >> 16) != (cand_key[c] >> 16)) pair_start = c;
     for (std::size_t q = pair_start; q < c; ++q)
       if (cand_key[q] == cand_key[c]) bad("candidate list");
-    if ((c > 0 && (cand_key[c - 1] >> 16) > (cand_key[c] >> 16)) || (cand_key[c] >> 40) >= nb ||
-        ((cand_key[c] >> 16) & 0xffffff) >= nb || sp.body[cand_a[c]] != static_cast<int>(cand_key[c] >> 40) ||
-        sp.body[cand_b[c]] != static_cast<int>((cand_key[c] >> 16) & 0xffffff))
+    const int key_a = engine::body_a_of(cand_key[c]), key_b = engine::body_b_of(cand_key[c]);
+    if ((c > 0 && (cand_key[c - 1] >> 16) > (cand_key[c] >> 16)) || key_a >= static_cast<int>(nb) ||
+        key_b >= static_cast<int>(nb) || sp.body[cand_a[c]] != key_a || sp.body[cand_b[c]] != key_b)
       bad("candidate list");
   }
 

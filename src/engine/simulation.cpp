@@ -8,6 +8,7 @@
 #include "contact/linear_spring.hpp"
 #include "contact/rolling_cdt.hpp"
 #include "contact/rolling_epsd.hpp"
+#include "engine/contact_key.hpp"
 #include "engine/rigid_body.hpp"
 #include "soydem/ellipsoid.hpp"
 
@@ -116,18 +117,12 @@ void split_for(const ThreadSplit& split, std::size_t n, std::size_t min_items, F
   });
 }
 
-// Contact key: body slots (24 bits each) and local sphere indices (8 bits each).
-constexpr int kBodyBits = 24;
-constexpr std::uint64_t kMaxBodies = (1ull << kBodyBits) - 1;
-
-std::uint64_t pair_key(int body_a, int body_b, int local_a, int local_b) {
-  return (static_cast<std::uint64_t>(body_a) << 40) | (static_cast<std::uint64_t>(body_b) << 16) |
-         (static_cast<std::uint64_t>(local_a) << 8) | static_cast<std::uint64_t>(local_b);
-}
-int body_a_of(std::uint64_t key) { return static_cast<int>(key >> 40); }
-int body_b_of(std::uint64_t key) { return static_cast<int>((key >> 16) & kMaxBodies); }
-int local_a_of(std::uint64_t key) { return static_cast<int>((key >> 8) & 0xff); }
-int local_b_of(std::uint64_t key) { return static_cast<int>(key & 0xff); }
+using engine::body_a_of;
+using engine::body_b_of;
+using engine::kMaxBodies;
+using engine::local_a_of;
+using engine::local_b_of;
+using engine::pair_key;
 
 // A sphere pair found by the neighbour search, before it becomes a ParticleContact.
 struct Candidate {
