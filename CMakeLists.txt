@@ -29,6 +29,9 @@ target_link_libraries(soydem_lib PUBLIC Eigen3::Eigen yaml-cpp fmt::fmt OpenMP::
   nlohmann_json::nlohmann_json ${OpenCV_LIBS})
 target_include_directories(soydem_lib SYSTEM PUBLIC ${OpenCV_INCLUDE_DIRS})
 target_compile_options(soydem_lib PRIVATE -Wall -Wextra)
+# std::sqrt without errno (never read here): the contact laws' lane loop then becomes vector
+# roots (src/contact/contact_lanes.hpp); the roots' values are the same.
+target_compile_options(soydem_lib PRIVATE -fno-math-errno)
 if(SOYDEM_NATIVE)
   target_compile_options(soydem_lib PUBLIC -march=native)
 endif()

@@ -11,19 +11,19 @@ namespace soydem::contact {
 struct LinearSpring {
   static constexpr bool has_tangential_history = true;
 
-  static Stiffness stiffness(const PairParameters& p, const Kinematics&) { return {p.kn, p.kt}; }
+  static Stiffness stiffness(const PairParameters& p, double, double) { return {p.kn, p.kt}; }
 
-  static NormalTangentialForce evaluate(const PairParameters& p, const Kinematics& k,
-                                        const Stiffness& s, double damping_scale_n,
-                                        double damping_scale_t, bool attractive,
-                                        ContactHistory& h) {
-    const double vn = k.v_rel.dot(k.normal);
-    const Vec3 vt = k.v_rel - vn * k.normal;
-    double fn = s.normal * k.overlap - p.eta_n * damping_scale_n * vn;
-    if (!attractive) fn = std::max(fn, 0.0);
-    const Vec3 ft = tangential_force_with_history(h.tangential, k.normal, vt, k.dt, s.tangential,
-                                                  p.eta_t * damping_scale_t, p.friction, fn);
-    return {fn * k.normal + ft, fn, s.normal};
+  // Lane l of the block (contact_lanes.hpp): the force, and the tangential spring updated there.
+  [[gnu::always_inline]] static LaneForce evaluate(const PairParameters& p, ContactLanes& c, int l, bool attractive,
+                                                   double dt) {
+    const Lane3 n = ContactLanes::at(c.normal, l), v = ContactLanes::at(c.v_rel, l);
+    const double vn = dot(v, n);
+    const Lane3 vt = v - vn * n;
+    double fn = p.kn * c.overlap[l] - p.eta_n * c.scale_n[l] * vn;
+    fn = attractive ? fn : std::max(fn, 0.0);
+    const Lane3 ft =
+        tangential_force_with_history(c, l, n, vt, dt, p.kt, p.eta_t * c.scale_t[l], p.friction, fn);
+    return {fn * n + ft, fn, p.kn};
   }
 };
 

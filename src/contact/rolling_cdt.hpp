@@ -5,16 +5,23 @@
 #include "contact/rolling.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace soydem::contact {
 
 struct RollingConstantTorque {
   static constexpr bool has_history = false;
+  static constexpr bool needs_spin_axes = true;
+  static constexpr bool needs_omegas = false;
   static constexpr bool needs_rolling_inertia = false;
 
-  static RollingTorque evaluate(const PairParameters& p, const RollingInput& in, ContactHistory&) {
-    const double m = p.rolling_friction * std::max(in.fn, 0.0);
-    return {-(m * in.lever_a) * in.spin_axis_a, -(m * in.lever_b) * in.spin_axis_b};
+  // fn, the normal law's force at lane l (its stiffness and dt are not needed here).
+  [[gnu::always_inline]] static LaneTorques evaluate(const PairParameters& p, ContactLanes& c, int l, double fn,
+                                                     double, double) {
+    const double m = p.rolling_friction * std::max(fn, 0.0);
+    const Lane3 arm_a = ContactLanes::at(c.arm_a, l), arm_b = ContactLanes::at(c.arm_b, l);
+    const double lever_a = std::sqrt(dot(arm_a, arm_a)), lever_b = std::sqrt(dot(arm_b, arm_b));
+    return {-(m * lever_a) * ContactLanes::at(c.spin_axis_a, l), -(m * lever_b) * ContactLanes::at(c.spin_axis_b, l)};
   }
 };
 

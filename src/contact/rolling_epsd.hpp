@@ -14,32 +14,33 @@ namespace soydem::contact {
 
 struct RollingEpsd {
   static constexpr bool has_history = true;
+  static constexpr bool needs_spin_axes = false;
+  static constexpr bool needs_omegas = true;
   static constexpr bool needs_rolling_inertia = true;
 
-  static RollingTorque evaluate(const PairParameters& p, const RollingInput& in, ContactHistory& h) {
-    const Vec3& n = in.normal;
-    Vec3 w_rel = in.omega_a - in.omega_b;
-    w_rel -= w_rel.dot(n) * n;  // rolling only; twisting is not resisted
-    const double k_r = 2.25 * in.normal_stiffness * p.rolling_friction * p.rolling_friction * in.r_eff * in.r_eff;
-    // Keep the stored torque in the current tangent plane.
-    Vec3& m = h.rolling;
-    const double len = m.norm();
-    if (len > 0) {
-      m -= m.dot(n) * n;
-      const double len2 = m.norm();
-      if (len2 > 0) m *= len / len2;
-    }
-    m -= k_r * w_rel * in.dt;
-    const double cap = p.rolling_friction * in.r_eff * std::max(in.fn, 0.0);
-    Vec3 total = m;
-    const double mlen = m.norm();
-    if (mlen > cap) {
-      m *= cap / mlen;  // fully mobilised: plastic rolling, no damping
-      total = m;
-    } else {
-      const double c_r = p.rolling_damping * 2.0 * std::sqrt(in.rolling_inertia * k_r);
-      total = m - c_r * w_rel;
-    }
+  // fn and normal_stiffness, the normal law's at lane l; the stored torque is updated there.
+  // Without branches (contact_lanes.hpp).
+  [[gnu::always_inline]] static LaneTorques evaluate(const PairParameters& p, ContactLanes& c, int l, double fn,
+                                                     double normal_stiffness, double dt) {
+    const Lane3 n = ContactLanes::at(c.normal, l);
+    Lane3 w_rel = ContactLanes::at(c.omega_a, l) - ContactLanes::at(c.omega_b, l);
+    w_rel = w_rel - dot(w_rel, n) * n;  // rolling only; twisting is not resisted
+    const double r_eff = c.r_eff[l];
+    const double k_r = 2.25 * normal_stiffness * p.rolling_friction * p.rolling_friction * r_eff * r_eff;
+    // Keep the stored torque in the current tangent plane, at its length.
+    const Lane3 m0 = ContactLanes::at(c.rolling, l);
+    const double len = std::sqrt(dot(m0, m0));
+    const Lane3 in_plane = m0 - dot(m0, n) * n;
+    const double len2 = std::sqrt(dot(in_plane, in_plane));
+    const Lane3 carried = pick(len > 0, pick(len2 > 0, (len / (len2 > 0 ? len2 : 1.0)) * in_plane, in_plane), m0);
+    const Lane3 m = carried - (k_r * dt) * w_rel;
+    const double cap = p.rolling_friction * r_eff * std::max(fn, 0.0);
+    const double mlen = std::sqrt(dot(m, m));
+    const bool mobilised = mlen > cap;  // fully: plastic rolling, no damping
+    const Lane3 m_capped = (cap / (mobilised ? mlen : 1.0)) * m;
+    const double c_r = p.rolling_damping * 2.0 * std::sqrt(c.rolling_inertia[l] * k_r);
+    ContactLanes::put(c.rolling, l, pick(mobilised, m_capped, m));
+    const Lane3 total = pick(mobilised, m_capped, m - c_r * w_rel);
     return {total, -total};
   }
 };

@@ -4,6 +4,7 @@
 //   -> gather per body in a fixed order -> half kick.
 #include "soydem/simulation.hpp"
 
+#include "contact/contact_lanes.hpp"
 #include "contact/hertz_mindlin.hpp"
 #include "contact/linear_spring.hpp"
 #include "contact/rolling_cdt.hpp"
@@ -971,59 +972,108 @@ double restitution_scale(double sum_s, double sum_sqrt_s) {
   return sum_sqrt_s > 0 ? std::sqrt(sum_s) / sum_sqrt_s : 1.0;
 }
 
+// One wall sub-contact as the wall pass gathers it (the particle pass fills lanes directly).
 struct SubContact {
-  contact::Kinematics kin;
-  contact::Stiffness stiff;
-  Vec3 point;
-  double lever_a, lever_b;
+  double overlap, r_eff, m_eff;
+  Vec3 normal, v_rel, point, arm_a;
 };
 
 template <class LawT, class Rolling>
 struct ForceKernel {
   using Law = LawT;
+  using Lanes = contact::ContactLanes;
+  static constexpr int kLanes = Lanes::kLanes;
+  static constexpr bool needs_spin_axes = Rolling::needs_spin_axes;
+  static constexpr bool needs_omegas = Rolling::needs_omegas;
   static constexpr bool needs_rolling_inertia = Rolling::needs_rolling_inertia;
-  static contact::Stiffness stiffness(const PairParameters& pp, const contact::Kinematics& k) {
-    return Law::stiffness(pp, k);
-  }
-  // Evaluates one group of simultaneous sub-contacts (one body pair, or one body and one
-  // wall group): the n touching ones in `sub`, their histories in `hist`; results go to `emit`.
-  template <class Emit>
-  static void group(const PairParameters& pp, const SubContact* sub, ContactHistory* const* hist, std::size_t n,
-                    const ContactModelChoice& choice, const Vec3& omega_a, const Vec3& omega_b,
-                    const Vec3& spin_axis_a, const Vec3& spin_axis_b, double inertia_rolling, Emit&& emit) {
-    double sn = 1, st = 1;
-    if (choice.multi_contact == MultiContact::Restitution && n > 1) {
-      double sum_n = 0, sum_sqrt_n = 0, sum_t = 0, sum_sqrt_t = 0;
-      for (std::size_t q = 0; q < n; ++q) {
-        sum_n += sub[q].stiff.normal;
-        sum_sqrt_n += std::sqrt(sub[q].stiff.normal);
-        sum_t += sub[q].stiff.tangential;
-        sum_sqrt_t += std::sqrt(sub[q].stiff.tangential);
-      }
-      sn = restitution_scale(sum_n, sum_sqrt_n);
-      st = restitution_scale(sum_t, sum_sqrt_t);
+
+  // Every lane of the block, padding lanes too: then each contact goes through the same vector
+  // instructions wherever it sits in a block (no scalar remainder loop, whose round-off could
+  // differ), so the result does not depend on how the threads' ranges cut the list.
+  // `ivdep`, not `omp simd`: the latter makes each lane's small structs arrays that GCC then
+  // does not vectorise.
+  static void evaluate_lanes(const PairParameters& pp, Lanes& c, bool attractive, double dt) {
+#pragma GCC ivdep
+    for (int l = 0; l < kLanes; ++l) {
+      const contact::LaneForce f = Law::evaluate(pp, c, l, attractive, dt);
+      const contact::LaneTorques r = Rolling::evaluate(pp, c, l, f.fn, f.normal_stiffness, dt);
+      Lanes::put(c.force, l, f.force);
+      Lanes::put(c.torque_a, l, cross(Lanes::at(c.arm_a, l), f.force) + r.on_a);
+      Lanes::put(c.torque_b, l, cross(Lanes::at(c.arm_b, l), -f.force) + r.on_b);
     }
+  }
+
+  // The damping rescales of a group of n simultaneous sub-contacts (MultiContact::Restitution;
+  // 1 otherwise), from each one's r_eff and overlap.
+  template <class Geometry>
+  static std::pair<double, double> damping_scales(const PairParameters& pp, const ContactModelChoice& choice,
+                                                  std::size_t n, Geometry&& r_eff_overlap) {
+    if (choice.multi_contact != MultiContact::Restitution || n < 2) return {1.0, 1.0};
+    double sum_n = 0, sum_sqrt_n = 0, sum_t = 0, sum_sqrt_t = 0;
     for (std::size_t q = 0; q < n; ++q) {
-      const SubContact& s = sub[q];
-      const contact::NormalTangentialForce f =
-          Law::evaluate(pp, s.kin, s.stiff, sn, st, choice.attractive_normal_force, *hist[q]);
-      contact::RollingInput ri;
-      ri.fn = f.fn;
-      ri.normal = s.kin.normal;
-      ri.omega_a = omega_a;
-      ri.omega_b = omega_b;
-      ri.spin_axis_a = spin_axis_a;
-      ri.spin_axis_b = spin_axis_b;
-      ri.lever_a = s.lever_a;
-      ri.lever_b = s.lever_b;
-      ri.r_eff = s.kin.r_eff;
-      ri.normal_stiffness = f.normal_stiffness;
-      ri.rolling_inertia = inertia_rolling;
-      ri.dt = s.kin.dt;
-      const contact::RollingTorque rt = Rolling::evaluate(pp, ri, *hist[q]);
-      emit(q, f.force, rt);
+      const auto [r_eff, overlap] = r_eff_overlap(q);
+      const contact::Stiffness s = Law::stiffness(pp, r_eff, overlap);
+      sum_n += s.normal;
+      sum_sqrt_n += std::sqrt(s.normal);
+      sum_t += s.tangential;
+      sum_sqrt_t += std::sqrt(s.tangential);
     }
+    return {restitution_scale(sum_n, sum_sqrt_n), restitution_scale(sum_t, sum_sqrt_t)};
   }
+
+  // The per-body inputs of lane l that the rolling law reads.
+  static void put_bodies(Lanes& c, int l, const Vec3& omega_a, const Vec3& omega_b, const Vec3& spin_axis_a,
+                         const Vec3& spin_axis_b, double inertia_rolling) {
+    if constexpr (needs_spin_axes) {
+      Lanes::put(c.spin_axis_a, l, spin_axis_a);
+      Lanes::put(c.spin_axis_b, l, spin_axis_b);
+    }
+    if constexpr (needs_omegas) {
+      Lanes::put(c.omega_a, l, omega_a);
+      Lanes::put(c.omega_b, l, omega_b);
+    }
+    if constexpr (needs_rolling_inertia) c.rolling_inertia[l] = inertia_rolling;
+  }
+
+  static void put_history(Lanes& c, int l, const ContactHistory& h) {
+    Lanes::put(c.tangential, l, h.tangential);
+    if constexpr (Rolling::has_history) Lanes::put(c.rolling, l, h.rolling);
+  }
+  static void take_history(const Lanes& c, int l, ContactHistory& h) {
+    h.tangential = Lanes::vec(c.tangential, l);
+    if constexpr (Rolling::has_history) h.rolling = Lanes::vec(c.rolling, l);
+  }
+
+  // A block being filled from a contact list in the list's order, evaluated when full or when
+  // the next contact is of another material pair, and then emptied by `drain(l, target, tag)`
+  // in the same order (the caller's sums keep their order).
+  struct Batch {
+    Batch(Lanes& lanes, bool attractive_normal_force, double time_step)
+        : c(lanes), attractive(attractive_normal_force), dt(time_step) {}
+    Lanes& c;
+    bool attractive;
+    double dt;
+    const PairParameters* pp = nullptr;
+    int n = 0;
+    int target[kLanes] = {}, tag[kLanes] = {};
+
+    template <class Drain>
+    void flush(Drain&& drain) {
+      if (n == 0) return;
+      evaluate_lanes(*pp, c, attractive, dt);
+      for (int l = 0; l < n; ++l) drain(l, target[l], tag[l]);
+      n = 0;
+    }
+    // The lane to fill next for a contact of material pair `p`.
+    template <class Drain>
+    int lane(const PairParameters& p, int target_of, int tag_of, Drain&& drain) {
+      if (n == kLanes || (n > 0 && &p != pp)) flush(drain);
+      pp = &p;
+      target[n] = target_of;
+      tag[n] = tag_of;
+      return n++;
+    }
+  };
 };
 
 template <class Fn>
@@ -1183,7 +1233,6 @@ void Simulation::compute_particle_forces() {
     maybe_parallel(ngroups >= 256, [&] {
       static thread_local std::vector<TouchingAt> found_at;
       static thread_local std::vector<TouchingGeometry> found;
-      static thread_local std::vector<SubContact> sub_buf;
       // Filled by index, grown by hand and never shrunk: a push_back per sub-contact was not
       // inlined in this large function (a call each, ~3 % of a dense step). Sized from the last
       // step's contacts and grown by a quarter, not doubled (which had the old and the doubled
@@ -1325,7 +1374,40 @@ void Simulation::compute_particle_forces() {
         resize_growing_by_an_eighth(group_totals_);
       }  // implicit barrier: the layout is known to all
       const double clock_law = omp_get_wtime();
-      std::vector<ContactHistory*> hist;
+      // The laws a block of contacts at a time (ForceKernel::evaluate_lanes): the block is filled
+      // in list order, from one group after another, evaluated when full (or when the next group
+      // is of another material pair), then emptied in the same order into the list and the
+      // groups' sums, so that every sum is taken in the order it was before.
+      using Lanes = contact::ContactLanes;
+      static thread_local Lanes lanes{};  // zeroed: a padding lane holds finite numbers
+      typename Kernel::Batch batch{lanes, settings_.contact.attractive_normal_force, dt};
+      Vec3 f_sum = Vec3::Zero(), ta_sum = Vec3::Zero(), tb_sum = Vec3::Zero();  // of the group being emptied
+      auto drain = [&](int l, int slot, int g) {
+        ContactState& pc = pcontacts_next_[slot];
+        Kernel::take_history(lanes, l, pc.history);
+        pc.force = Lanes::vec(lanes.force, l);
+        f_sum += pc.force;
+        ta_sum += Lanes::vec(lanes.torque_a, l);
+        tb_sum += Lanes::vec(lanes.torque_b, l);
+        if (slot + 1 < new_start[g + 1]) return;  // the group goes on
+        group_totals_[new_start[g]] = {f_sum, ta_sum, tb_sum};
+        // Straight into the sums of the bodies whose groups are all this thread's: they get
+        // their groups' totals in group order, the order of a body's group list, so the bits
+        // are those of summing that list afterwards (which the rest get below), on any thread
+        // count. That separate pass cost 8-11 % of a dense step, all in its own loop overhead.
+        const int ga = groups_[g].body_a, gb = groups_[g].body_b;
+        const GroupSpan& span_a = body_group_span_[ga];
+        if (span_a.first >= g_begin && span_a.last < g_end) {
+          bodies_.force[ga] += f_sum;
+          bodies_.torque[ga] += ta_sum;
+        }
+        const GroupSpan& span_b = body_group_span_[gb];
+        if (span_b.first >= g_begin && span_b.last < g_end) {
+          bodies_.force[gb] -= f_sum;
+          bodies_.torque[gb] += tb_sum;
+        }
+        f_sum = ta_sum = tb_sum = Vec3::Zero();
+      };
       for (std::size_t q0 = 0; q0 < n_found;) {
         const int g = found_at[q0].group;
         // Likewise the motion of body b of a group a few contacts ahead.
@@ -1347,68 +1429,47 @@ void Simulation::compute_particle_forces() {
         const Vec3& wb = omega_[b];
         const Vec3& va = bodies_.velocity[a];
         const Vec3& vb = bodies_.velocity[b];
-        const std::size_t n_sub = q1 - q0;
-        if (sub_buf.size() < n_sub) sub_buf.resize(n_sub);
-        SubContact* sub = sub_buf.data();
-        hist.clear();
         const int mat_a = templates_[bodies_.template_index[a]].material;
         const int mat_b = templates_[bodies_.template_index[b]].material;
         const PairParameters& pp = pair_params_[mat_a * nm + mat_b];
+        const auto [sn, st] = Kernel::damping_scales(pp, settings_.contact, q1 - q0, [&](std::size_t q) {
+          return std::pair{found[q0 + q].r_eff, found[q0 + q].overlap};
+        });
+        double i_roll = 0;
+        if constexpr (Kernel::needs_rolling_inertia) {
+          const Vec3& p0 = found[q0].point;
+          const double ia = mean_inertia(bodies_.inv_inertia[a]) + ma * (p0 - xa).squaredNorm();
+          const double ib = mean_inertia(bodies_.inv_inertia[b]) + mb * (p0 - xb).squaredNorm();
+          i_roll = ia * ib / (ia + ib);
+        }
         int old = group_active_start_[g];
         const int old_end = group_active_start_[g + 1];
         for (std::size_t q = q0; q < q1; ++q) {
-          ContactState& pc = pcontacts_next_[new_start[g] + static_cast<int>(q - q0)];
+          const int slot = new_start[g] + static_cast<int>(q - q0);
+          ContactState& pc = pcontacts_next_[slot];
           // The key from data already in cache, rather than one more scattered load.
           pc.key = pair_key(a, b, found_at[q].sphere_a - bodies_.first_sphere[a],
                             found_at[q].sphere_b - bodies_.first_sphere[b]);
           while (old < old_end && pcontacts_[old].key < pc.key) ++old;
-          pc.history = old < old_end && pcontacts_[old].key == pc.key ? pcontacts_[old].history : ContactHistory{};
+          const int l = batch.lane(pp, slot, g, drain);
+          Kernel::put_history(lanes, l, old < old_end && pcontacts_[old].key == pc.key ? pcontacts_[old].history
+                                                                                       : ContactHistory{});
           const TouchingGeometry& tg = found[q];
-          SubContact& s = sub[q - q0];
-          s.kin.overlap = tg.overlap;
-          s.kin.normal = tg.normal;
-          s.kin.r_eff = tg.r_eff;
-          s.kin.m_eff = m_eff;
-          s.kin.dt = dt;
-          s.stiff = Kernel::stiffness(pp, s.kin);  // as soon as the overlap is known: it starts the law's chain
-          s.point = tg.point;
-          s.kin.v_rel = (va + cross(wa, tg.point - xa)) - (vb + cross(wb, tg.point - xb));
-          s.lever_a = (tg.point - xa).norm();
-          s.lever_b = (tg.point - xb).norm();
-          hist.push_back(&pc.history);
-        }
-        double i_roll = 0;
-        if constexpr (Kernel::needs_rolling_inertia) {
-          const double ia = mean_inertia(bodies_.inv_inertia[a]) + ma * sub[0].lever_a * sub[0].lever_a;
-          const double ib = mean_inertia(bodies_.inv_inertia[b]) + mb * sub[0].lever_b * sub[0].lever_b;
-          i_roll = ia * ib / (ia + ib);
-        }
-        Vec3 f_sum = Vec3::Zero(), ta_sum = Vec3::Zero(), tb_sum = Vec3::Zero();
-        Kernel::group(pp, sub, hist.data(), n_sub, settings_.contact, wa, wb, spin_axis_[a],
-                      spin_axis_[b], i_roll,
-                      [&](std::size_t q, const Vec3& f, const contact::RollingTorque& rt) {
-                        pcontacts_next_[new_start[g] + static_cast<int>(q)].force = f;
-                        f_sum += f;
-                        ta_sum += cross(sub[q].point - xa, f) + rt.on_a;
-                        tb_sum += cross(sub[q].point - xb, -f) + rt.on_b;
-                      });
-        group_totals_[new_start[g]] = {f_sum, ta_sum, tb_sum};
-        // Straight into the sums of the bodies whose groups are all this thread's: they get
-        // their groups' totals in group order, the order of a body's group list, so the bits are
-        // those of summing that list afterwards (which the rest get below), on any thread count.
-        // That separate pass cost 8-11 % of a dense step, all in its own loop overhead.
-        const GroupSpan& span_a = body_group_span_[a];
-        if (span_a.first >= g_begin && span_a.last < g_end) {
-          bodies_.force[a] += f_sum;
-          bodies_.torque[a] += ta_sum;
-        }
-        const GroupSpan& span_b = body_group_span_[b];
-        if (span_b.first >= g_begin && span_b.last < g_end) {
-          bodies_.force[b] -= f_sum;
-          bodies_.torque[b] += tb_sum;
+          lanes.overlap[l] = tg.overlap;
+          lanes.r_eff[l] = tg.r_eff;
+          lanes.m_eff[l] = m_eff;
+          lanes.scale_n[l] = sn;
+          lanes.scale_t[l] = st;
+          Lanes::put(lanes.normal, l, tg.normal);
+          const Vec3 arm_a = tg.point - xa, arm_b = tg.point - xb;
+          Lanes::put(lanes.arm_a, l, arm_a);
+          Lanes::put(lanes.arm_b, l, arm_b);
+          Lanes::put(lanes.v_rel, l, Vec3((va + cross(wa, arm_a)) - (vb + cross(wb, arm_b))));
+          Kernel::put_bodies(lanes, l, wa, wb, spin_axis_[a], spin_axis_[b], i_roll);
         }
         q0 = q1;
       }
+      batch.flush(drain);
       busy += omp_get_wtime() - clock_law;
       group_split.record(me, team, busy, g_end - g_begin);
       if (team == 1) return;
@@ -1570,8 +1631,16 @@ void Simulation::compute_wall_forces() {
     using Kernel = decltype(kernel);
     maybe_parallel(ngroups >= 256, [&] {
       std::vector<SubContact> sub;
-      std::vector<ContactHistory*> hist;
-#pragma omp for schedule(static)  // the same wall groups on the same thread every step (see above)
+      using Lanes = contact::ContactLanes;
+      static thread_local Lanes lanes{};  // zeroed: a padding lane holds finite numbers
+      typename Kernel::Batch batch{lanes, settings_.contact.attractive_normal_force, dt};
+      auto drain = [&](int l, int c, int) {
+        WallContactState& st = wcontacts_[c];
+        Kernel::take_history(lanes, l, st.history);
+        st.force = Lanes::vec(lanes.force, l);
+        st.torque = Lanes::vec(lanes.torque_a, l);
+      };
+#pragma omp for schedule(static) nowait  // the same wall groups on the same thread every step (see above)
       for (int gi = 0; gi < ngroups; ++gi) {
         if (gi + kPrefetchAhead < ngroups) {  // as in the queries above
           const WallContactState& ahead = wcontacts_[wall_group_start_[gi + kPrefetchAhead]];
@@ -1590,43 +1659,52 @@ void Simulation::compute_wall_forces() {
         const PairParameters& pp = pair_params_[templates_[bodies_.template_index[a]].material * nm + w.material];
         const bool ellipsoid = is_ellipsoid(a);
         sub.clear();
-        hist.clear();
         for (int c = c0; c < c1; ++c) {
           WallContactState& st = wcontacts_[c];
           SubContact s;
           double r = spheres_.radius[st.sphere];
-          s.kin.overlap = st.overlap;
-          s.kin.normal = st.force;
+          s.overlap = st.overlap;
+          s.normal = st.force;
           if (ellipsoid) {
             // st.point is on the wall surface; the radius is the ellipsoid's Gaussian curvature
             // radius where its outward normal is -n.
-            s.point = st.point + 0.5 * st.overlap * s.kin.normal;
-            r = ellipsoid_gaussian_radius(world_ellipsoid(a), -s.kin.normal);
+            s.point = st.point + 0.5 * st.overlap * s.normal;
+            r = ellipsoid_gaussian_radius(world_ellipsoid(a), -s.normal);
           } else {
-            s.point = spheres_.position[st.sphere] - (r - 0.5 * st.overlap) * s.kin.normal;
+            s.point = spheres_.position[st.sphere] - (r - 0.5 * st.overlap) * s.normal;
           }
-          s.kin.v_rel = (bodies_.velocity[a] + cross(wa, s.point - xa)) - tw.velocity_at(s.point);
-          s.kin.r_eff = r;
-          s.kin.m_eff = bodies_.mass[a];
-          s.kin.dt = dt;
-          s.stiff = Kernel::stiffness(pp, s.kin);  // early, as in the particle pass
-          s.lever_a = (s.point - xa).norm();
-          s.lever_b = 0;
+          s.arm_a = s.point - xa;
+          s.v_rel = (bodies_.velocity[a] + cross(wa, s.arm_a)) - tw.velocity_at(s.point);
+          s.r_eff = r;
+          s.m_eff = bodies_.mass[a];
           st.point = s.point;
           sub.push_back(s);
-          hist.push_back(&st.history);
         }
         double i_roll = 0;
         if constexpr (Kernel::needs_rolling_inertia)
-          i_roll = mean_inertia(bodies_.inv_inertia[a]) + bodies_.mass[a] * sub[0].lever_a * sub[0].lever_a;
-        Kernel::group(pp, sub.data(), hist.data(), sub.size(), settings_.contact, wa, tw.angular, spin_axis_[a],
-                      contact::spin_axis(tw.angular), i_roll,
-                      [&](std::size_t q, const Vec3& f, const contact::RollingTorque& rt) {
-                        WallContactState& st = wcontacts_[c0 + q];
-                        st.force = f;
-                        st.torque = cross(sub[q].point - xa, f) + rt.on_a;
-                      });
-      }  // implicit barrier: every contact's force is known
+          i_roll = mean_inertia(bodies_.inv_inertia[a]) + bodies_.mass[a] * sub[0].arm_a.squaredNorm();
+        const auto [sn, st] = Kernel::damping_scales(pp, settings_.contact, sub.size(), [&](std::size_t q) {
+          return std::pair{sub[q].r_eff, sub[q].overlap};
+        });
+        const Vec3 spin_axis_wall = contact::spin_axis(tw.angular);
+        for (int c = c0; c < c1; ++c) {
+          const SubContact& s = sub[static_cast<std::size_t>(c - c0)];
+          const int l = batch.lane(pp, c, 0, drain);
+          lanes.overlap[l] = s.overlap;
+          lanes.r_eff[l] = s.r_eff;
+          lanes.m_eff[l] = s.m_eff;
+          lanes.scale_n[l] = sn;
+          lanes.scale_t[l] = st;
+          Lanes::put(lanes.normal, l, s.normal);
+          Lanes::put(lanes.v_rel, l, s.v_rel);
+          Lanes::put(lanes.arm_a, l, s.arm_a);
+          Lanes::put(lanes.arm_b, l, Vec3::Zero());
+          Kernel::put_bodies(lanes, l, wa, tw.angular, spin_axis_[a], spin_axis_wall, i_roll);
+          Kernel::put_history(lanes, l, wcontacts_[c].history);
+        }
+      }
+      batch.flush(drain);
+#pragma omp barrier  // every contact's force is known
       // Onto the bodies' sums (after their particle contacts, in contact order: the order of the
       // sums is fixed), each thread for its own share of the bodies, the one whose particle sums
       // it took in the force pass: when the master summed them all, those lines went to its core

@@ -12,10 +12,13 @@ using namespace soydem;
 
 namespace {
 
-// The spring xi carried into the plane of normal n, with no slip and no force limit.
-Vec3 carried(Vec3 xi, const Vec3& n) {
-  contact::tangential_force_with_history(xi, n, Vec3::Zero(), 1e-6, 1.0, 0.0, 1e300, 1.0);
-  return xi;
+// The spring xi carried into the plane of normal n, with no slip and no force limit (lane 5
+// of a block, the others left as they are).
+Vec3 carried(const Vec3& xi, const Vec3& n) {
+  contact::ContactLanes c{};
+  contact::ContactLanes::put(c.tangential, 5, xi);
+  contact::tangential_force_with_history(c, 5, {n.x(), n.y(), n.z()}, {0, 0, 0}, 1e-6, 1.0, 0.0, 1e300, 1.0);
+  return contact::ContactLanes::vec(c.tangential, 5);
 }
 
 }  // namespace
