@@ -18,22 +18,20 @@ struct HertzMindlin {
     return {2.0 * p.e_star * s, 8.0 * p.g_star * s};  // Sn, St
   }
 
-  // Lane l of the block (contact_lanes.hpp): the force, and the tangential spring updated there.
-  [[gnu::always_inline]] static LaneForce evaluate(const PairParameters& p, ContactLanes& c, int l, bool attractive,
-                                                   double dt) {
-    const double overlap = c.overlap[l];
-    const Stiffness s = stiffness(p, c.r_eff[l], overlap);
-    const Lane3 n = ContactLanes::at(c.normal, l), v = ContactLanes::at(c.v_rel, l);
-    const double vn = dot(v, n);
-    const Lane3 vt = v - vn * n;
-    const double fn_elastic = (2.0 / 3.0) * s.normal * overlap;  // = 4/3 E* sqrt(R*) d^1.5
+  // Lane l's contact k: the force, and the tangential spring updated in the block.
+  [[gnu::always_inline]] static LaneForce evaluate(const PairParameters& p, const LaneContact& k, ContactLanes& c,
+                                                   int l, bool attractive, double dt) {
+    const Stiffness s = stiffness(p, k.r_eff, k.overlap);
+    const double vn = dot(k.v_rel, k.normal);
+    const Lane3 vt = k.v_rel - vn * k.normal;
+    const double fn_elastic = (2.0 / 3.0) * s.normal * k.overlap;  // = 4/3 E* sqrt(R*) d^1.5
     // sqrt(St m*) = sqrt(Sn m*) sqrt(St/Sn), and St/Sn = 4 G*/E* is the pair's constant.
-    const double c_base = -kDampingFactor * p.beta * std::sqrt(s.normal * c.m_eff[l]);
-    double fn = fn_elastic - c_base * c.scale_n[l] * vn;
+    const double c_base = -kDampingFactor * p.beta * std::sqrt(s.normal * k.m_eff);
+    double fn = fn_elastic - c_base * k.scale_n * vn;
     fn = attractive ? fn : std::max(fn, 0.0);
-    const double c_t = c_base * p.tangential_damping_ratio * c.scale_t[l];
-    const Lane3 ft = tangential_force_with_history(c, l, n, vt, dt, s.tangential, c_t, p.friction, fn);
-    return {fn * n + ft, fn, s.normal};
+    const double c_t = c_base * p.tangential_damping_ratio * k.scale_t;
+    const Lane3 ft = tangential_force_with_history(c, l, k.normal, vt, dt, s.tangential, c_t, p.friction, fn);
+    return {fn * k.normal + ft, fn, s.normal};
   }
 };
 

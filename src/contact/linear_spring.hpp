@@ -13,17 +13,16 @@ struct LinearSpring {
 
   static Stiffness stiffness(const PairParameters& p, double, double) { return {p.kn, p.kt}; }
 
-  // Lane l of the block (contact_lanes.hpp): the force, and the tangential spring updated there.
-  [[gnu::always_inline]] static LaneForce evaluate(const PairParameters& p, ContactLanes& c, int l, bool attractive,
-                                                   double dt) {
-    const Lane3 n = ContactLanes::at(c.normal, l), v = ContactLanes::at(c.v_rel, l);
-    const double vn = dot(v, n);
-    const Lane3 vt = v - vn * n;
-    double fn = p.kn * c.overlap[l] - p.eta_n * c.scale_n[l] * vn;
+  // Lane l's contact k: the force, and the tangential spring updated in the block.
+  [[gnu::always_inline]] static LaneForce evaluate(const PairParameters& p, const LaneContact& k, ContactLanes& c,
+                                                   int l, bool attractive, double dt) {
+    const double vn = dot(k.v_rel, k.normal);
+    const Lane3 vt = k.v_rel - vn * k.normal;
+    double fn = p.kn * k.overlap - p.eta_n * k.scale_n * vn;
     fn = attractive ? fn : std::max(fn, 0.0);
     const Lane3 ft =
-        tangential_force_with_history(c, l, n, vt, dt, p.kt, p.eta_t * c.scale_t[l], p.friction, fn);
-    return {fn * n + ft, fn, p.kn};
+        tangential_force_with_history(c, l, k.normal, vt, dt, p.kt, p.eta_t * k.scale_t, p.friction, fn);
+    return {fn * k.normal + ft, fn, p.kn};
   }
 };
 

@@ -23,10 +23,9 @@ inline Vec3 spin_axis(const Vec3& omega) {
 struct NoRolling {
   static constexpr bool has_history = false;
   static constexpr bool needs_spin_axes = false;
-  static constexpr bool needs_omegas = false;
   static constexpr bool needs_rolling_inertia = false;
-  [[gnu::always_inline]] static LaneTorques evaluate(const PairParameters&, ContactLanes&, int, double, double,
-                                                     double) {
+  [[gnu::always_inline]] static LaneTorques evaluate(const PairParameters&, const LaneContact&, ContactLanes&, int,
+                                                     double, double, double) {
     return {{0, 0, 0}, {0, 0, 0}};
   }
 };

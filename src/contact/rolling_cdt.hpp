@@ -12,15 +12,13 @@ namespace soydem::contact {
 struct RollingConstantTorque {
   static constexpr bool has_history = false;
   static constexpr bool needs_spin_axes = true;
-  static constexpr bool needs_omegas = false;
   static constexpr bool needs_rolling_inertia = false;
 
-  // fn, the normal law's force at lane l (its stiffness and dt are not needed here).
-  [[gnu::always_inline]] static LaneTorques evaluate(const PairParameters& p, ContactLanes& c, int l, double fn,
-                                                     double, double) {
+  // fn, the normal law's force at lane l's contact k (its stiffness and dt are not needed here).
+  [[gnu::always_inline]] static LaneTorques evaluate(const PairParameters& p, const LaneContact& k, ContactLanes& c,
+                                                     int l, double fn, double, double) {
     const double m = p.rolling_friction * std::max(fn, 0.0);
-    const Lane3 arm_a = ContactLanes::at(c.arm_a, l), arm_b = ContactLanes::at(c.arm_b, l);
-    const double lever_a = std::sqrt(dot(arm_a, arm_a)), lever_b = std::sqrt(dot(arm_b, arm_b));
+    const double lever_a = std::sqrt(dot(k.arm_a, k.arm_a)), lever_b = std::sqrt(dot(k.arm_b, k.arm_b));
     return {-(m * lever_a) * ContactLanes::at(c.spin_axis_a, l), -(m * lever_b) * ContactLanes::at(c.spin_axis_b, l)};
   }
 };

@@ -15,17 +15,16 @@ namespace soydem::contact {
 struct RollingEpsd {
   static constexpr bool has_history = true;
   static constexpr bool needs_spin_axes = false;
-  static constexpr bool needs_omegas = true;
   static constexpr bool needs_rolling_inertia = true;
 
-  // fn and normal_stiffness, the normal law's at lane l; the stored torque is updated there.
-  // Without branches (contact_lanes.hpp).
-  [[gnu::always_inline]] static LaneTorques evaluate(const PairParameters& p, ContactLanes& c, int l, double fn,
-                                                     double normal_stiffness, double dt) {
-    const Lane3 n = ContactLanes::at(c.normal, l);
+  // fn and normal_stiffness, the normal law's at lane l's contact k; the stored torque is updated
+  // in the block. Without branches (contact_lanes.hpp).
+  [[gnu::always_inline]] static LaneTorques evaluate(const PairParameters& p, const LaneContact& k, ContactLanes& c,
+                                                     int l, double fn, double normal_stiffness, double dt) {
+    const Lane3 n = k.normal;
     Lane3 w_rel = ContactLanes::at(c.omega_a, l) - ContactLanes::at(c.omega_b, l);
     w_rel = w_rel - dot(w_rel, n) * n;  // rolling only; twisting is not resisted
-    const double r_eff = c.r_eff[l];
+    const double r_eff = k.r_eff;
     const double k_r = 2.25 * normal_stiffness * p.rolling_friction * p.rolling_friction * r_eff * r_eff;
     // Keep the stored torque in the current tangent plane, at its length.
     const Lane3 m0 = ContactLanes::at(c.rolling, l);

@@ -975,7 +975,7 @@ double restitution_scale(double sum_s, double sum_sqrt_s) {
 // One wall sub-contact as the wall pass gathers it (the particle pass fills lanes directly).
 struct SubContact {
   double overlap, r_eff, m_eff;
-  Vec3 normal, v_rel, point, arm_a;
+  Vec3 normal, dv, point, arm_a;  // dv: the body's velocity minus the wall's at the point
 };
 
 template <class LawT, class Rolling>
@@ -984,7 +984,6 @@ struct ForceKernel {
   using Lanes = contact::ContactLanes;
   static constexpr int kLanes = Lanes::kLanes;
   static constexpr bool needs_spin_axes = Rolling::needs_spin_axes;
-  static constexpr bool needs_omegas = Rolling::needs_omegas;
   static constexpr bool needs_rolling_inertia = Rolling::needs_rolling_inertia;
 
   // Every lane of the block, padding lanes too: then each contact goes through the same vector
@@ -995,11 +994,12 @@ struct ForceKernel {
   static void evaluate_lanes(const PairParameters& pp, Lanes& c, bool attractive, double dt) {
 #pragma GCC ivdep
     for (int l = 0; l < kLanes; ++l) {
-      const contact::LaneForce f = Law::evaluate(pp, c, l, attractive, dt);
-      const contact::LaneTorques r = Rolling::evaluate(pp, c, l, f.fn, f.normal_stiffness, dt);
+      const contact::LaneContact k = contact::contact_geometry(c, l);
+      const contact::LaneForce f = Law::evaluate(pp, k, c, l, attractive, dt);
+      const contact::LaneTorques r = Rolling::evaluate(pp, k, c, l, f.fn, f.normal_stiffness, dt);
       Lanes::put(c.force, l, f.force);
-      Lanes::put(c.torque_a, l, cross(Lanes::at(c.arm_a, l), f.force) + r.on_a);
-      Lanes::put(c.torque_b, l, cross(Lanes::at(c.arm_b, l), -f.force) + r.on_b);
+      Lanes::put(c.torque_a, l, cross(k.arm_a, f.force) + r.on_a);
+      Lanes::put(c.torque_b, l, cross(k.arm_b, -f.force) + r.on_b);
     }
   }
 
@@ -1021,17 +1021,16 @@ struct ForceKernel {
     return {restitution_scale(sum_n, sum_sqrt_n), restitution_scale(sum_t, sum_sqrt_t)};
   }
 
-  // The per-body inputs of lane l that the rolling law reads.
+  // The per-body inputs of lane l (the spin axes and rolling inertia only for a rolling law that
+  // reads them).
   static void put_bodies(Lanes& c, int l, const Vec3& omega_a, const Vec3& omega_b, const Vec3& spin_axis_a,
                          const Vec3& spin_axis_b, double inertia_rolling) {
     if constexpr (needs_spin_axes) {
       Lanes::put(c.spin_axis_a, l, spin_axis_a);
       Lanes::put(c.spin_axis_b, l, spin_axis_b);
     }
-    if constexpr (needs_omegas) {
-      Lanes::put(c.omega_a, l, omega_a);
-      Lanes::put(c.omega_b, l, omega_b);
-    }
+    Lanes::put(c.omega_a, l, omega_a);
+    Lanes::put(c.omega_b, l, omega_b);
     if constexpr (needs_rolling_inertia) c.rolling_inertia[l] = inertia_rolling;
   }
 
@@ -1136,7 +1135,8 @@ void Simulation::query_wall(std::size_t body, int sphere, const WallGroup& w, co
 
 // Overlap, normal (from b to a), contact point and Hertz radius of one candidate pair with an
 // ellipsoid (src/geometry/ellipsoid*); false when not touching. `warm_start` is the pair's last
-// solution, updated. Two sphere clumps take the closed form (sphere_pair_geometry).
+// solution, updated. Two sphere clumps take the closed form (sphere_pair_geometry; in the force
+// pass, contact_geometry on the law's lanes).
 bool Simulation::ellipsoid_contact_geometry(int body_a, int body_b, int sphere_a, int sphere_b, double& warm_start,
                                             double& overlap, Vec3& normal, Vec3& point, double& r_eff) const {
   const bool ea = is_ellipsoid(body_a), eb = is_ellipsoid(body_b);
@@ -1185,6 +1185,9 @@ struct TouchingGeometry {
   Vec3 normal, point;
   double overlap, r_eff;
 };
+// The geometry pass keeps a sphere pair's as found (ContactLanes' sphere_pair lanes): `normal`
+// holds pa - pb, `point` pb, `overlap` and `r_eff` the radii ra and rb. An ellipsoid pair's is
+// complete.
 
 // Two spheres' contact (normal from b to a, the point midway through the overlap); false when
 // apart or concentric. The force pass's and the contact report's one formula.
@@ -1320,10 +1323,13 @@ void Simulation::compute_particle_forces() {
         if (front.gap > moved) {
           // No candidate of the group can touch (gap order): an active group ends here.
         } else if (front.spheres) {
+          // Only the test here; the closed form (a root and three divisions) is left to the law's
+          // lanes, where it takes vector instructions (contact_geometry in contact_lanes.hpp).
           auto sphere_pair = [&](int ka, int kb) [[gnu::always_inline]] {
-            TouchingGeometry tg;
-            if (sphere_pair_geometry(sphere_pos[ka], sphere_pos[kb], sphere_rad[ka], sphere_rad[kb], tg))
-              accept(ka, kb, tg);
+            const Vec3& pb = sphere_pos[kb];
+            const Vec3 d = sphere_pos[ka] - pb;
+            const double dist2 = d.squaredNorm(), reach = sphere_rad[ka] + sphere_rad[kb];
+            if (dist2 < reach * reach && dist2 != 0.0) accept(ka, kb, {d, pb, sphere_rad[ka], sphere_rad[kb]});
           };
           const int first_a = first_sphere[a], first_b = first_sphere[b];
           sphere_pair(first_a + front.local_a, first_b + front.local_b);
@@ -1432,16 +1438,29 @@ void Simulation::compute_particle_forces() {
         const int mat_a = templates_[bodies_.template_index[a]].material;
         const int mat_b = templates_[bodies_.template_index[b]].material;
         const PairParameters& pp = pair_params_[mat_a * nm + mat_b];
+        const bool spheres = groups_[g].spheres;
+        // A sphere pair's complete geometry where the fill needs it (rarely: the damping
+        // rescales, the EPSD rolling inertia), from the same formula.
+        auto complete = [&](std::size_t q) {
+          TouchingGeometry tg = found[q];
+          if (spheres) {
+            const int ka = found_at[q].sphere_a, kb = found_at[q].sphere_b;
+            sphere_pair_geometry(sphere_pos[ka], sphere_pos[kb], sphere_rad[ka], sphere_rad[kb], tg);
+          }
+          return tg;
+        };
         const auto [sn, st] = Kernel::damping_scales(pp, settings_.contact, q1 - q0, [&](std::size_t q) {
-          return std::pair{found[q0 + q].r_eff, found[q0 + q].overlap};
+          const TouchingGeometry tg = complete(q0 + q);
+          return std::pair{tg.r_eff, tg.overlap};
         });
         double i_roll = 0;
         if constexpr (Kernel::needs_rolling_inertia) {
-          const Vec3& p0 = found[q0].point;
+          const Vec3 p0 = complete(q0).point;
           const double ia = mean_inertia(bodies_.inv_inertia[a]) + ma * (p0 - xa).squaredNorm();
           const double ib = mean_inertia(bodies_.inv_inertia[b]) + mb * (p0 - xb).squaredNorm();
           i_roll = ia * ib / (ia + ib);
         }
+        const Vec3 dv = va - vb;
         int old = group_active_start_[g];
         const int old_end = group_active_start_[g + 1];
         for (std::size_t q = q0; q < q1; ++q) {
@@ -1454,17 +1473,17 @@ void Simulation::compute_particle_forces() {
           const int l = batch.lane(pp, slot, g, drain);
           Kernel::put_history(lanes, l, old < old_end && pcontacts_[old].key == pc.key ? pcontacts_[old].history
                                                                                        : ContactHistory{});
-          const TouchingGeometry& tg = found[q];
+          const TouchingGeometry& tg = found[q];  // a sphere pair's as found (see TouchingGeometry)
+          lanes.sphere_pair[l] = spheres ? 1.0 : 0.0;
           lanes.overlap[l] = tg.overlap;
           lanes.r_eff[l] = tg.r_eff;
           lanes.m_eff[l] = m_eff;
           lanes.scale_n[l] = sn;
           lanes.scale_t[l] = st;
           Lanes::put(lanes.normal, l, tg.normal);
-          const Vec3 arm_a = tg.point - xa, arm_b = tg.point - xb;
-          Lanes::put(lanes.arm_a, l, arm_a);
-          Lanes::put(lanes.arm_b, l, arm_b);
-          Lanes::put(lanes.v_rel, l, Vec3((va + cross(wa, arm_a)) - (vb + cross(wb, arm_b))));
+          Lanes::put(lanes.arm_a, l, Vec3(tg.point - xa));
+          Lanes::put(lanes.arm_b, l, Vec3(tg.point - xb));
+          Lanes::put(lanes.dv, l, dv);
           Kernel::put_bodies(lanes, l, wa, wb, spin_axis_[a], spin_axis_[b], i_roll);
         }
         q0 = q1;
@@ -1674,7 +1693,7 @@ void Simulation::compute_wall_forces() {
             s.point = spheres_.position[st.sphere] - (r - 0.5 * st.overlap) * s.normal;
           }
           s.arm_a = s.point - xa;
-          s.v_rel = (bodies_.velocity[a] + cross(wa, s.arm_a)) - tw.velocity_at(s.point);
+          s.dv = bodies_.velocity[a] - tw.velocity_at(s.point);
           s.r_eff = r;
           s.m_eff = bodies_.mass[a];
           st.point = s.point;
@@ -1690,13 +1709,14 @@ void Simulation::compute_wall_forces() {
         for (int c = c0; c < c1; ++c) {
           const SubContact& s = sub[static_cast<std::size_t>(c - c0)];
           const int l = batch.lane(pp, c, 0, drain);
+          lanes.sphere_pair[l] = 0.0;
           lanes.overlap[l] = s.overlap;
           lanes.r_eff[l] = s.r_eff;
           lanes.m_eff[l] = s.m_eff;
           lanes.scale_n[l] = sn;
           lanes.scale_t[l] = st;
           Lanes::put(lanes.normal, l, s.normal);
-          Lanes::put(lanes.v_rel, l, s.v_rel);
+          Lanes::put(lanes.dv, l, s.dv);
           Lanes::put(lanes.arm_a, l, s.arm_a);
           Lanes::put(lanes.arm_b, l, Vec3::Zero());
           Kernel::put_bodies(lanes, l, wa, tw.angular, spin_axis_[a], spin_axis_wall, i_roll);
