@@ -218,6 +218,7 @@ class Simulation {
     std::uint8_t local_a, local_b, local_a2, local_b2;
   };
   std::vector<PairGroup> groups_;  // in key order, as the candidates
+  std::vector<int> group_pair_params_;    // each group's material pair, its index in pair_params_
   std::vector<double> body_moved_;          // largest displacement of a body's spheres since the build
   double max_body_moved_ = 0;               // the largest of them
   std::vector<double> team_max_moved_;      // each thread's share's largest (update_sphere_positions)
