@@ -1,7 +1,7 @@
 // Sub-contacts laid out for the laws' SIMD evaluation: one array per quantity, kLanes contacts
 // at a time. A law's evaluate() reads and writes one lane l of the block with plain scalar code
 // and no branch (every case computed, the right one selected), so that the engine's loop over the
-// lanes (`#pragma omp simd`) becomes vector instructions: four to eight contacts per root and
+// lanes (ForceKernel::evaluate_lanes) becomes vector instructions: four to eight contacts per root and
 // division instead of one (bench/RESULTS.md, 2026-12-17 fifth session).
 #pragma once
 
@@ -31,7 +31,7 @@ struct Lane3 {
 }
 
 struct ContactLanes {
-  // 32 lanes: four AVX-512 or eight AVX2 vectors, and a block (~13 KB) that stays in L1.
+  // 32 lanes: four AVX-512 or eight AVX2 vectors, and a block (~12 KB) that stays in L1.
   static constexpr int kLanes = 32;
   using Scalars = double[kLanes];
   using Vectors = double[3][kLanes];

@@ -940,7 +940,7 @@ void Simulation::index_contacts() {
     pg.first_candidate = static_cast<std::uint32_t>(c0);
     pg.spheres = ta.kind != ShapeKind::Ellipsoid && tb.kind != ShapeKind::Ellipsoid;
     // Read in order by the law pass, where the bodies' templates were one more scattered load
-    // each (+2.8 % of a one-thread step).
+    // each (+2.3 % of a one-thread step).
     group_pair_params_[g] = ta.material * nm + tb.material;
     while (o < pcontacts_.size() && (pcontacts_[o].key >> 16) < pair) ++o;
     group_active_start_[g] = static_cast<int>(o);
@@ -990,6 +990,7 @@ struct ForceKernel {
   static constexpr int kLanes = Lanes::kLanes;
   static constexpr bool needs_spin_axes = Rolling::needs_spin_axes;
   static constexpr bool needs_rolling_inertia = Rolling::needs_rolling_inertia;
+  static constexpr bool rolling_has_history = Rolling::has_history;
 
   // Every lane of the block, padding lanes too: then each contact goes through the same vector
   // instructions wherever it sits in a block (no scalar remainder loop, whose round-off could
@@ -1808,6 +1809,8 @@ double Simulation::kinetic_energy() const {
 const std::vector<ParticleContact>& Simulation::particle_contacts() const {
   if (contact_report_current_ && contact_report_.size() == pcontacts_.size()) return contact_report_;
   contact_report_.resize(pcontacts_.size());
+  bool rolling_has_history = false;
+  dispatch_laws(settings_.contact, [&](auto kernel) { rolling_has_history = decltype(kernel)::rolling_has_history; });
   for (std::size_t i = 0; i < pcontacts_.size(); ++i) {
     const ContactState& cs = pcontacts_[i];
     ParticleContact& pc = contact_report_[i];
@@ -1817,6 +1820,9 @@ const std::vector<ParticleContact>& Simulation::particle_contacts() const {
     pc.sphere_a = bodies_.first_sphere[pc.body_a] + local_a_of(cs.key);
     pc.sphere_b = bodies_.first_sphere[pc.body_b] + local_b_of(cs.key);
     pc.history = cs.history;
+    // Only a rolling law with a spring keeps one; the engine's records (reused from two steps
+    // before) are otherwise left as they were.
+    if (!rolling_has_history) pc.history.rolling = Vec3::Zero();
     pc.force = cs.force;
     // The geometry again from the positions of the evaluation (they change only at the next
     // step's); an ellipsoid pair's from a cold start of the same solver (its tolerance apart).
