@@ -41,6 +41,7 @@ struct ContactLanes {
   // loop completes (contact_geometry below): then `normal` holds pa - pb, `overlap` and `r_eff`
   // the radii ra and rb, and the arms run from each body's centre of mass to sphere b's centre.
   Scalars sphere_pair;
+  int pair[kLanes];  // the material pair: its index in the parameter table of the evaluation
   Scalars overlap;  // > 0 (a padding lane may hold anything finite)
   Scalars r_eff;    // R*
   Scalars m_eff;    // m* of the two bodies (wall: the body's mass)

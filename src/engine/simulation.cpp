@@ -997,9 +997,12 @@ struct ForceKernel {
   // differ), so the result does not depend on how the threads' ranges cut the list.
   // `ivdep`, not `omp simd`: the latter makes each lane's small structs arrays that GCC then
   // does not vectorise.
-  static void evaluate_lanes(const PairParameters& pp, Lanes& c, bool attractive, double dt) {
+  // Each lane's material pair from `pairs` (lane.pair): a block mixes pairs freely (a seed touching
+  // the steel deck and the glass side walls), read by vector gathers.
+  static void evaluate_lanes(const PairParameters* pairs, Lanes& c, bool attractive, double dt) {
 #pragma GCC ivdep
     for (int l = 0; l < kLanes; ++l) {
+      const PairParameters& pp = pairs[c.pair[l]];
       const contact::LaneContact k = contact::contact_geometry(c, l);
       const contact::LaneForce f = Law::evaluate(pp, k, c, l, attractive, dt);
       const contact::LaneTorques r = Rolling::evaluate(pp, k, c, l, f.fn, f.normal_stiffness, dt);
@@ -1049,31 +1052,32 @@ struct ForceKernel {
     if constexpr (Rolling::has_history) h.rolling = Lanes::vec(c.rolling, l);
   }
 
-  // A block being filled from a contact list in the list's order, evaluated when full or when
-  // the next contact is of another material pair, and then emptied by `drain(l, target, tag)`
-  // in the same order (the caller's sums keep their order).
+  // A block being filled from a contact list in the list's order, evaluated when full and then
+  // emptied by `drain(l, target, tag)` in the same order (the caller's sums keep their order).
   struct Batch {
-    Batch(Lanes& lanes, bool attractive_normal_force, double time_step)
-        : c(lanes), attractive(attractive_normal_force), dt(time_step) {}
+    Batch(Lanes& lanes, const PairParameters* pair_table, bool attractive_normal_force, double time_step)
+        : c(lanes), pairs(pair_table), attractive(attractive_normal_force), dt(time_step) {}
     Lanes& c;
+    const PairParameters* pairs;
     bool attractive;
     double dt;
-    const PairParameters* pp = nullptr;
     int n = 0;
     int target[kLanes] = {}, tag[kLanes] = {};
 
     template <class Drain>
     void flush(Drain&& drain) {
       if (n == 0) return;
-      evaluate_lanes(*pp, c, attractive, dt);
+      // Padding lanes: a pair of this table (one left by another simulation might not be).
+      for (int l = n; l < kLanes; ++l) c.pair[l] = c.pair[0];
+      evaluate_lanes(pairs, c, attractive, dt);
       for (int l = 0; l < n; ++l) drain(l, target[l], tag[l]);
       n = 0;
     }
-    // The lane to fill next for a contact of material pair `p`.
+    // The lane to fill next, for a contact of material pair `pair` (its index in the table).
     template <class Drain>
-    int lane(const PairParameters& p, int target_of, int tag_of, Drain&& drain) {
-      if (n == kLanes || (n > 0 && &p != pp)) flush(drain);
-      pp = &p;
+    int lane(int pair, int target_of, int tag_of, Drain&& drain) {
+      if (n == kLanes) flush(drain);
+      c.pair[n] = pair;
       target[n] = target_of;
       tag[n] = tag_of;
       return n++;
@@ -1386,12 +1390,12 @@ void Simulation::compute_particle_forces() {
       }  // implicit barrier: the layout is known to all
       const double clock_law = omp_get_wtime();
       // The laws a block of contacts at a time (ForceKernel::evaluate_lanes): the block is filled
-      // in list order, from one group after another, evaluated when full (or when the next group
-      // is of another material pair), then emptied in the same order into the list and the
-      // groups' sums, so that every sum is taken in the order it was before.
+      // in list order, from one group after another (each lane with its material pair), evaluated
+      // when full, then emptied in the same order into the list and the groups' sums, so that
+      // every sum is taken in the order it was before.
       using Lanes = contact::ContactLanes;
       static thread_local Lanes lanes{};  // zeroed: a padding lane holds finite numbers
-      typename Kernel::Batch batch{lanes, settings_.contact.attractive_normal_force, dt};
+      typename Kernel::Batch batch{lanes, pair_params_.data(), settings_.contact.attractive_normal_force, dt};
       Vec3 f_sum = Vec3::Zero(), ta_sum = Vec3::Zero(), tb_sum = Vec3::Zero();  // of the group being emptied
       auto drain = [&](int l, int slot, int g) {
         ContactState& pc = pcontacts_next_[slot];
@@ -1473,7 +1477,7 @@ void Simulation::compute_particle_forces() {
           pc.key = pair_key(a, b, found_at[q].sphere_a - bodies_.first_sphere[a],
                             found_at[q].sphere_b - bodies_.first_sphere[b]);
           while (old < old_end && pcontacts_[old].key < pc.key) ++old;
-          const int l = batch.lane(pp, slot, g, drain);
+          const int l = batch.lane(group_pair_params_[g], slot, g, drain);
           Kernel::put_history(lanes, l, old < old_end && pcontacts_[old].key == pc.key ? pcontacts_[old].history
                                                                                        : ContactHistory{});
           const TouchingGeometry& tg = found[q];  // a sphere pair's as found (see TouchingGeometry)
@@ -1655,7 +1659,7 @@ void Simulation::compute_wall_forces() {
       std::vector<SubContact> sub;
       using Lanes = contact::ContactLanes;
       static thread_local Lanes lanes{};  // zeroed: a padding lane holds finite numbers
-      typename Kernel::Batch batch{lanes, settings_.contact.attractive_normal_force, dt};
+      typename Kernel::Batch batch{lanes, pair_params_.data(), settings_.contact.attractive_normal_force, dt};
       auto drain = [&](int l, int c, int) {
         WallContactState& st = wcontacts_[c];
         Kernel::take_history(lanes, l, st.history);
@@ -1678,7 +1682,8 @@ void Simulation::compute_wall_forces() {
         const Twist tw = w.motion.stationary() ? Twist{} : w.motion.twist_at(time_, w.pose);
         const Vec3& xa = bodies_.position[a];
         const Vec3& wa = omega_[a];
-        const PairParameters& pp = pair_params_[templates_[bodies_.template_index[a]].material * nm + w.material];
+        const int pair = templates_[bodies_.template_index[a]].material * nm + w.material;
+        const PairParameters& pp = pair_params_[pair];
         const bool ellipsoid = is_ellipsoid(a);
         sub.clear();
         for (int c = c0; c < c1; ++c) {
@@ -1711,7 +1716,7 @@ void Simulation::compute_wall_forces() {
         const Vec3 spin_axis_wall = contact::spin_axis(tw.angular);
         for (int c = c0; c < c1; ++c) {
           const SubContact& s = sub[static_cast<std::size_t>(c - c0)];
-          const int l = batch.lane(pp, c, 0, drain);
+          const int l = batch.lane(pair, c, 0, drain);
           lanes.sphere_pair[l] = 0.0;
           lanes.overlap[l] = s.overlap;
           lanes.r_eff[l] = s.r_eff;
