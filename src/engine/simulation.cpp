@@ -1043,6 +1043,22 @@ struct ForceKernel {
     if constexpr (needs_rolling_inertia) c.rolling_inertia[l] = inertia_rolling;
   }
 
+  // Lane l's contact, as the two passes have it (see ContactLanes for a sphere pair's raw form).
+  static void put_contact(Lanes& c, int l, bool sphere_pair, double overlap, double r_eff, double m_eff,
+                          double scale_n, double scale_t, const Vec3& normal, const Vec3& arm_a, const Vec3& arm_b,
+                          const Vec3& dv) {
+    c.sphere_pair[l] = sphere_pair ? 1.0 : 0.0;
+    c.overlap[l] = overlap;
+    c.r_eff[l] = r_eff;
+    c.m_eff[l] = m_eff;
+    c.scale_n[l] = scale_n;
+    c.scale_t[l] = scale_t;
+    Lanes::put(c.normal, l, normal);
+    Lanes::put(c.arm_a, l, arm_a);
+    Lanes::put(c.arm_b, l, arm_b);
+    Lanes::put(c.dv, l, dv);
+  }
+
   static void put_history(Lanes& c, int l, const ContactHistory& h) {
     Lanes::put(c.tangential, l, h.tangential);
     if constexpr (Rolling::has_history) Lanes::put(c.rolling, l, h.rolling);
@@ -1481,16 +1497,8 @@ void Simulation::compute_particle_forces() {
           Kernel::put_history(lanes, l, old < old_end && pcontacts_[old].key == pc.key ? pcontacts_[old].history
                                                                                        : ContactHistory{});
           const TouchingGeometry& tg = found[q];  // a sphere pair's as found (see TouchingGeometry)
-          lanes.sphere_pair[l] = spheres ? 1.0 : 0.0;
-          lanes.overlap[l] = tg.overlap;
-          lanes.r_eff[l] = tg.r_eff;
-          lanes.m_eff[l] = m_eff;
-          lanes.scale_n[l] = sn;
-          lanes.scale_t[l] = st;
-          Lanes::put(lanes.normal, l, tg.normal);
-          Lanes::put(lanes.arm_a, l, Vec3(tg.point - xa));
-          Lanes::put(lanes.arm_b, l, Vec3(tg.point - xb));
-          Lanes::put(lanes.dv, l, dv);
+          Kernel::put_contact(lanes, l, spheres, tg.overlap, tg.r_eff, m_eff, sn, st, tg.normal, tg.point - xa,
+                              tg.point - xb, dv);
           Kernel::put_bodies(lanes, l, wa, wb, spin_axis_[a], spin_axis_[b], i_roll);
         }
         q0 = q1;
@@ -1717,16 +1725,8 @@ void Simulation::compute_wall_forces() {
         for (int c = c0; c < c1; ++c) {
           const SubContact& s = sub[static_cast<std::size_t>(c - c0)];
           const int l = batch.lane(pair, c, 0, drain);
-          lanes.sphere_pair[l] = 0.0;
-          lanes.overlap[l] = s.overlap;
-          lanes.r_eff[l] = s.r_eff;
-          lanes.m_eff[l] = s.m_eff;
-          lanes.scale_n[l] = sn;
-          lanes.scale_t[l] = st;
-          Lanes::put(lanes.normal, l, s.normal);
-          Lanes::put(lanes.dv, l, s.dv);
-          Lanes::put(lanes.arm_a, l, s.arm_a);
-          Lanes::put(lanes.arm_b, l, Vec3::Zero());
+          Kernel::put_contact(lanes, l, false, s.overlap, s.r_eff, s.m_eff, sn, st, s.normal, s.arm_a, Vec3::Zero(),
+                              s.dv);
           Kernel::put_bodies(lanes, l, wa, tw.angular, spin_axis_[a], spin_axis_wall, i_roll);
           Kernel::put_history(lanes, l, wcontacts_[c].history);
         }
