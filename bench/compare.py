@@ -420,7 +420,14 @@ def main():
     ap.add_argument("--no-cpu-pair-check", action="store_true",
                     help="skip the check of what CPUs 0 and 1 give together (run when soydem is timed on 2 threads)")
     ap.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    ap.add_argument("--out", metavar="FILE", help="also write the JSON object to FILE (with or without --json)")
     a = ap.parse_args()
+    if a.out:
+        out_dir = os.path.dirname(os.path.abspath(a.out))
+        if not os.path.isdir(out_dir):
+            ap.error(f"--out {a.out}: no folder {out_dir}")
+        if os.path.isdir(a.out):
+            ap.error(f"--out {a.out}: is a folder, give a file name")
     try:
         a.ranks = [int(r) for r in a.ranks.split(",") if r]
         a.threads = [int(t) for t in a.threads.split(",") if t]
@@ -558,6 +565,13 @@ def main():
         print(f"compare: {e}", file=sys.stderr)
         return 2
 
+    if a.out:
+        tmp = a.out + ".tmp"
+        with open(tmp, "w") as f:
+            json.dump(res, f, indent=2)
+            f.write("\n")
+        os.replace(tmp, a.out)  # whole or not at all
+        log(f"figures written to {a.out}")
     if a.json:
         print(json.dumps(res, indent=2))
         return 0

@@ -1569,7 +1569,7 @@ void Simulation::compute_wall_forces() {
     std::vector<WallContactState> out;
     out.swap(wall_chunks_[t]);  // keeps the capacity from the last step
     out.clear();
-    std::vector<WallContact> found;
+    static thread_local std::vector<WallContact> found;  // kept, as `sub` below
     auto old = wcontacts_.end();
     bool searched = false;
     const std::size_t k0 = share_begin(ncand, t, nt), k1 = share_begin(ncand, t + 1, nt);
@@ -1664,7 +1664,7 @@ void Simulation::compute_wall_forces() {
   dispatch_laws(settings_.contact, [&](auto kernel) {
     using Kernel = decltype(kernel);
     maybe_parallel(ngroups >= 256, [&] {
-      std::vector<SubContact> sub;
+      static thread_local std::vector<SubContact> sub;  // kept: no allocation a step
       using Lanes = contact::ContactLanes;
       static thread_local Lanes lanes{};  // zeroed: a padding lane holds finite numbers
       typename Kernel::Batch batch{lanes, pair_params_.data(), settings_.contact.attractive_normal_force, dt};

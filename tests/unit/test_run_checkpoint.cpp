@@ -208,6 +208,28 @@ TEST(RunCheckpoint, ContactListAfterRestoreIsTheSame) {
   }
 }
 
+TEST(RunCheckpoint, RollingSpringsOfAnEpsdStateAreNotReportedUnderARollingLawWithoutThem) {
+  // An EPSD state's rolling springs restored into a simulation whose rolling law keeps none
+  // (CDT): the engine reuses its contact records from two steps before and does not write that
+  // field, so the report must give zero rather than the restored springs carried forward.
+  std::string epsd = runtest::pile_scenario(kDuration);
+  const std::string cdt_line = "rolling: cdt";
+  epsd.replace(epsd.find(cdt_line), cdt_line.size(), "rolling: epsd");
+  Scenario a = load_scenario_text(epsd, "pile_epsd.yaml");
+  a.sim->run_until(kSettledEnough);
+  std::size_t springs = 0;
+  for (const ParticleContact& c : a.sim->particle_contacts()) springs += c.history.rolling.norm() > 0;
+  ASSERT_GT(springs, 0u) << "the EPSD pile has no rolling spring to carry";
+  Scenario b = load_scenario_text(runtest::pile_scenario(kDuration), "pile.yaml");
+  b.sim->restore_state(a.sim->save_state());
+  for (int s = 0; s < 4; ++s) {
+    b.sim->step();
+    const auto& cb = b.sim->particle_contacts();
+    ASSERT_FALSE(cb.empty());
+    for (const ParticleContact& c : cb) ASSERT_EQ(c.history.rolling, Vec3::Zero()) << "step " << s << ", contact " << c.key;
+  }
+}
+
 TEST(RunCheckpoint, SaveStateIntoAReusedBufferGivesTheSameBytesInPlace) {
   // What the runner does at every passed blow-up check: the buffer of the last good state is
   // overwritten, not reallocated, and holds exactly what save_state() returns.
