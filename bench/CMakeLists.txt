@@ -16,4 +16,7 @@ if(BUILD_TESTING)
   add_test(NAME BenchPile.RejectsZeroTimedSteps COMMAND bench_pile --steps 0)
   set_tests_properties(BenchPile.RejectsZeroTimedSteps PROPERTIES LABELS unit
                        PASS_REGULAR_EXPRESSION "--steps must be at least 1")
+  add_test(NAME BenchPile.RejectsANonPositiveSkin COMMAND bench_pile --skin 0)
+  set_tests_properties(BenchPile.RejectsANonPositiveSkin PROPERTIES LABELS unit
+                       PASS_REGULAR_EXPRESSION "--skin must be a positive length in mm")
 endif()

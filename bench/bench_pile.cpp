@@ -49,6 +49,7 @@ struct Options {
   int repeat = 3;
   bool prepare_only = false;
   bool json = false;
+  double skin_mm = 0.5;       // neighbour skin of the timed runs (settling: always 0.5 mm)
 
   double box_half_x() const { return 0.110 * length * tile; }
   const std::string& bed_law() const { return settle_law.empty() ? law : settle_law; }
@@ -59,13 +60,16 @@ struct State {
   std::vector<Quat> q;
 };
 
-std::unique_ptr<Simulation> make_sim(const Options& o, double dt, int threads, const std::string& law) {
+constexpr double kSettleSkinMm = 0.5;
+
+std::unique_ptr<Simulation> make_sim(const Options& o, double dt, int threads, const std::string& law,
+                                     double skin_mm = kSettleSkinMm) {
   SimulationSettings s;
   s.contact.normal = parse_normal_law(law, "--law");
   s.contact.rolling = RollingLaw::ConstantTorque;
   s.time_step = dt;
   s.threads = threads;
-  s.skin = 1e-3 * 0.5;
+  s.skin = 1e-3 * skin_mm;
   auto sim = std::make_unique<Simulation>(s);
   const VarietyPreset& j17 = find_variety("J-17");
   // The anchor uses the soybean material and the soybean-soybean coefficients for walls too.
@@ -273,7 +277,7 @@ std::pair<double, double> cpu_seconds() {
 }
 
 Timing time_run(const Options& o, const State& st, int threads) {
-  auto sim = make_sim(o, 2e-6, threads, o.law);
+  auto sim = make_sim(o, 2e-6, threads, o.law, o.skin_mm);
   for (std::size_t i = 0; i < st.x.size(); ++i) sim->add_body(0, st.x[i], st.q[i], st.v[i], st.w[i]);
   sim->prepare();
   for (int i = 0; i < o.warmup; ++i) sim->step();
@@ -460,6 +464,8 @@ int main(int argc, char** argv) {
   app.add_option("--repeat", o.repeat, "--scaling: interleaved runs per size")->capture_default_str();
   app.add_flag("--prepare-only", o.prepare_only, "Only settle (or tile) and cache the state");
   app.add_flag("--json", o.json, "One JSON object on standard output");
+  app.add_option("--skin", o.skin_mm, "Neighbour skin of the timed steps [mm] (the bed is settled with 0.5)")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
     if (!(o.length > 0) || !std::isfinite(o.length)) throw Error("--length must be positive");
@@ -467,6 +473,7 @@ int main(int argc, char** argv) {
     // A timing of no steps is 0/0: say so rather than print NaN rates.
     if (o.steps < 1 && !o.prepare_only) throw Error("--steps must be at least 1 (the timed steps)");
     if (o.warmup < 0) throw Error("--warmup must not be negative");
+    if (!(o.skin_mm > 0) || !std::isfinite(o.skin_mm)) throw Error("--skin must be a positive length in mm");
     parse_normal_law(o.bed_law(), "--settle-law");
     if (o.scaling) return scaling(o);
     const State st = get_state(o);
@@ -480,7 +487,7 @@ int main(int argc, char** argv) {
       std::size_t near = 0;  // body 0 and its nearest neighbour: a contact, likely
       for (std::size_t i = 1; i < st.x.size(); ++i)
         if (near == 0 || (st.x[i] - st.x[0]).squaredNorm() < (st.x[near] - st.x[0]).squaredNorm()) near = i;
-      auto warm = make_sim(o, 2e-6, 1, o.law);
+      auto warm = make_sim(o, 2e-6, 1, o.law, o.skin_mm);
       warm->add_body(0, st.x[0], st.q[0], st.v[0], st.w[0]);
       if (near != 0) warm->add_body(0, st.x[near], st.q[near], st.v[near], st.w[near]);
       for (int i = 0; i < 10; ++i) warm->step();
@@ -520,6 +527,7 @@ int main(int argc, char** argv) {
       j["bed_settled_with"] = o.bed_law();
       j["box_length_mm"] = 2e3 * o.box_half_x();
       j["soydem_steps"] = o.steps;
+      j["soydem_skin_m"] = 1e-3 * o.skin_mm;
       for (const auto& r : res) {
         j[fmt::format("soydem_particle_steps_per_s_{}t", r.threads)] = r.particle_steps_per_s;
         j[fmt::format("soydem_sphere_steps_per_s_{}t", r.threads)] = r.sphere_steps_per_s;

@@ -28,6 +28,7 @@ Python standard library only. Run from anywhere; paths are relative to the repos
 import argparse
 import hashlib
 import json
+import math
 import os
 import platform
 import resource
@@ -125,10 +126,10 @@ def n_spheres(model):
     raise Stop(f"bench/liggghts/{template_name(model)}.lig has no NSPH")
 
 
-def lig_vars(a, law=None):
+def lig_vars(a, law=None, skin=SKIN):
     shape = "sphere" if a.model == "sphere" else "ms"
     v = {"LIGDIR": LIGDIR, "SHAPE": shape, "TPL": template_name(a.model), "LAW": law or a.law, "DT": repr(DT),
-         "SKIN": repr(SKIN)}
+         "SKIN": repr(skin)}
     if shape == "sphere":
         v.update({"RSPH": repr(SPHERE_RADIUS), "RHO": repr(DENSITY)})
     return v
@@ -209,7 +210,7 @@ def liggghts_time(a, ranks, rep=0, nbench=None):
     bed = "" if a.bed_law == a.law else f"_on_{a.bed_law}_bed"
     name = f"liggghts_{a.model}_{a.law}_{a.clumps}{bed}_bench_np{ranks}" + (f"_rep{rep}" if rep else "")
     lg, screen = os.path.join(logs, name + ".log"), os.path.join(logs, name + ".screen")
-    v = lig_vars(a)
+    v = lig_vars(a, skin=a.liggghts_skin)  # settled with SKIN; timed with --liggghts-skin
     v.update({"RST": rst, "NBENCH": a.steps if nbench is None else nbench})
     cmd = ["mpirun", "--allow-run-as-root", "--bind-to", "core", "-np", str(ranks), "liggghts",
            "-in", os.path.join(LIGDIR, "in.bench")] + var_args(v) + ["-log", lg]
@@ -270,7 +271,8 @@ def soydem_command(a, bench_pile, cache, threads, cpu=None):
         raise Stop(f"no {bench_pile}: build it first (cmake --build <build dir> --target bench_pile), "
                    f"or give --build-dir")
     cmd = [bench_pile, "--clumps", str(a.clumps), "--model", a.model, "--law", a.law, "--settle-law", a.bed_law,
-           "--steps", str(a.soydem_steps), "--threads", ",".join(str(t) for t in threads), "--json"]
+           "--steps", str(a.soydem_steps), "--threads", ",".join(str(t) for t in threads), "--json",
+           "--skin", repr(a.soydem_skin * 1e3)]
     if cache:
         cmd += ["--cache", cache]
     if cpu is not None and shutil.which("taskset"):
@@ -420,6 +422,10 @@ def main():
     ap.add_argument("--no-cpu-pair-check", action="store_true",
                     help="skip the check of what CPUs 0 and 1 give together (run when soydem is timed on 2 threads)")
     ap.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    ap.add_argument("--skin", type=float, metavar="MM",
+                    help="neighbour skin of both codes' timed runs in mm (default 0.5; the beds are settled with 0.5)")
+    ap.add_argument("--liggghts-skin", type=float, metavar="MM", help="LIGGGHTS' timed skin in mm (overrides --skin)")
+    ap.add_argument("--soydem-skin", type=float, metavar="MM", help="soydem's timed skin in mm (overrides --skin)")
     ap.add_argument("--out", metavar="FILE", help="also write the JSON object to FILE (with or without --json)")
     a = ap.parse_args()
     if a.out:
@@ -435,6 +441,12 @@ def main():
         ap.error("--ranks and --threads take comma-separated integers, e.g. 1,2")
     if a.clumps < 1:
         ap.error("--clumps must be >= 1")
+    for opt, val in (("--skin", a.skin), ("--liggghts-skin", a.liggghts_skin), ("--soydem-skin", a.soydem_skin)):
+        if val is not None and not (val > 0 and math.isfinite(val)):
+            ap.error(f"{opt} {val}: must be a positive length in mm")
+    both = SKIN if a.skin is None else a.skin * 1e-3
+    a.liggghts_skin = both if a.liggghts_skin is None else a.liggghts_skin * 1e-3  # metres from here on
+    a.soydem_skin = both if a.soydem_skin is None else a.soydem_skin * 1e-3
     if a.repeat < 1:
         ap.error("--repeat must be >= 1")
     if a.bed_law is None:
@@ -446,7 +458,8 @@ def main():
     try:
         soydem, bench_pile = soydem_paths(a.build_dir)
         res = {"clumps": a.clumps, "model": a.model, "law": a.law, "bed_settled_with": a.bed_law, "dt_s": DT,
-               "skin_m": SKIN, "repeats": a.repeat}
+               "skin_m": SKIN, "liggghts_timed_skin_m": a.liggghts_skin, "soydem_timed_skin_m": a.soydem_skin,
+               "repeats": a.repeat}
         lig = {}
         if not a.skip_liggghts:
             ensure_tools(not a.no_install)
@@ -576,7 +589,8 @@ def main():
         print(json.dumps(res, indent=2))
         return 0
     print(f"\n{a.clumps} x {a.model} ({a.law} law, on the {a.bed_law}-settled bed), J-17 material, dt {DT:g} s, "
-          f"skin {SKIN * 1e3:g} mm; LIGGGHTS {a.steps} timed steps, soydem {a.soydem_steps}"
+          f"timed skin LIGGGHTS {a.liggghts_skin * 1e3:g} mm, soydem {a.soydem_skin * 1e3:g} mm (settled with "
+          f"{SKIN * 1e3:g}); LIGGGHTS {a.steps} timed steps, soydem {a.soydem_steps}"
           + (f"; medians of {a.repeat} alternating runs" if a.repeat > 1 else ""))
     cols = [(f"soydem {t}t", "soydem", t) for t in a.threads] + [(f"LIGGGHTS {r}r", "liggghts", r) for r in a.ranks]
     print(f"{'':18}" + "".join(f"{c[0]:>14}" for c in cols) + "".join(f"{'ratio ' + str(t) + 't':>10}" for t in a.threads))
