@@ -317,9 +317,9 @@ nlohmann::json run_child(const Options& o, const ScalePoint& p, int steps, bool 
   const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
   std::string cmd = fmt::format(
       "'{}' --clumps {} --length {:g} --tile {} --model '{}' --law '{}' --settle-law '{}' --cache '{}' --threads 1 "
-      "--steps {} --settle-time {:g} --resettle-time {:g} --json{}",
+      "--steps {} --settle-time {:g} --resettle-time {:g} --skin {:g} --json{}",
       self, p.clumps, p.length, p.tile, o.model, o.law, o.bed_law(), o.cache, steps, o.settle_time, o.resettle_time,
-      prepare ? " --prepare-only" : "");
+      o.skin_mm, prepare ? " --prepare-only" : "");
   fmt::print(stderr, "[scaling] {}\n", cmd);
   FILE* f = popen(cmd.c_str(), "r");
   if (!f) throw Error("--scaling: cannot start bench_pile");
