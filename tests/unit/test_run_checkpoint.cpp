@@ -230,6 +230,53 @@ TEST(RunCheckpoint, RollingSpringsOfAnEpsdStateAreNotReportedUnderARollingLawWit
   }
 }
 
+TEST(RunCheckpoint, WallContactsOutOfOrderAreSortedBackOnRestore) {
+  // The wall pass finds each contact's history by walking the last step's list in wall_less
+  // order; a state whose wall contacts come in another order (as an older writer may have left
+  // them) is put back in order on restore (put_restored_lists_in_order), and then continues
+  // exactly as the original. Two wall-contact records are swapped in the saved bytes.
+  const double duration = 0.2, settled = 0.15;  // the clumps on the floor by then
+  Scenario a = load_scenario_text(runtest::pile_scenario(duration), "pile.yaml");
+  a.sim->run_until(settled);
+  const std::vector<WallContactState> saved = a.sim->wall_contacts();
+  ASSERT_GE(saved.size(), 3u);
+  std::string bytes = a.sim->save_state();
+  // A record begins with body, sphere, group, shape (int) and feature (uint32).
+  auto head = [](const WallContactState& c) {
+    std::string h(5 * 4, '\0');
+    std::memcpy(&h[0], &c.body, 4);
+    std::memcpy(&h[4], &c.sphere, 4);
+    std::memcpy(&h[8], &c.group, 4);
+    std::memcpy(&h[12], &c.shape, 4);
+    std::memcpy(&h[16], &c.feature, 4);
+    return h;
+  };
+  const std::size_t at0 = bytes.find(head(saved[0]));
+  ASSERT_NE(at0, std::string::npos);
+  const std::size_t at1 = bytes.find(head(saved[1]), at0 + 1), at2 = bytes.find(head(saved[2]), at1 + 1);
+  ASSERT_NE(at2, std::string::npos);
+  const std::size_t record = at1 - at0;
+  ASSERT_EQ(at2 - at1, record);
+  ASSERT_EQ(record, 5 * 4 + 6 * 8 + 3 * 8 + 3 * 8 + 3 * 8 + 8);  // ints, history, force, torque, point, overlap
+  const std::string first = bytes.substr(at0, record);
+  bytes.replace(at0, record, bytes.substr(at1, record));
+  bytes.replace(at1, record, first);
+  Scenario b = load_scenario_text(runtest::pile_scenario(duration), "pile.yaml");
+  b.sim->restore_state(bytes);
+  const auto& restored = b.sim->wall_contacts();
+  ASSERT_EQ(restored.size(), saved.size());
+  for (std::size_t i = 0; i < saved.size(); ++i) {
+    EXPECT_EQ(restored[i].body, saved[i].body) << i;
+    EXPECT_EQ(restored[i].sphere, saved[i].sphere) << i;
+    EXPECT_EQ(restored[i].shape, saved[i].shape) << i;
+    EXPECT_EQ(restored[i].feature, saved[i].feature) << i;
+    EXPECT_EQ(restored[i].history.tangential, saved[i].history.tangential) << i;
+  }
+  a.sim->run_until(duration);
+  b.sim->run_until(duration);
+  expect_bit_identical(final_state(*a.sim), final_state(*b.sim));
+}
+
 TEST(RunCheckpoint, SaveStateIntoAReusedBufferGivesTheSameBytesInPlace) {
   // What the runner does at every passed blow-up check: the buffer of the last good state is
   // overwritten, not reallocated, and holds exactly what save_state() returns.
