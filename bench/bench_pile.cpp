@@ -29,6 +29,9 @@ using namespace soydem;
 
 namespace {
 
+// The neighbour skin the beds are settled with, and the timed steps' default.
+constexpr double kSettleSkinMm = 0.5;
+
 struct Options {
   int clumps = 4000;
   std::string model = "yan-13";
@@ -49,7 +52,7 @@ struct Options {
   int repeat = 3;
   bool prepare_only = false;
   bool json = false;
-  double skin_mm = 0.5;       // neighbour skin of the timed runs (settling: always 0.5 mm)
+  double skin_mm = kSettleSkinMm;  // neighbour skin of the timed runs (settling: always kSettleSkinMm)
 
   double box_half_x() const { return 0.110 * length * tile; }
   const std::string& bed_law() const { return settle_law.empty() ? law : settle_law; }
@@ -59,8 +62,6 @@ struct State {
   std::vector<Vec3> x, v, w;
   std::vector<Quat> q;
 };
-
-constexpr double kSettleSkinMm = 0.5;
 
 std::unique_ptr<Simulation> make_sim(const Options& o, double dt, int threads, const std::string& law,
                                      double skin_mm = kSettleSkinMm) {

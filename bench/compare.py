@@ -458,8 +458,7 @@ def main():
     try:
         soydem, bench_pile = soydem_paths(a.build_dir)
         res = {"clumps": a.clumps, "model": a.model, "law": a.law, "bed_settled_with": a.bed_law, "dt_s": DT,
-               "skin_m": SKIN, "liggghts_timed_skin_m": a.liggghts_skin, "soydem_timed_skin_m": a.soydem_skin,
-               "repeats": a.repeat}
+               "skin_m": SKIN, "liggghts_skin_m": a.liggghts_skin, "repeats": a.repeat}  # soydem_skin_m: bench_pile's
         lig = {}
         if not a.skip_liggghts:
             ensure_tools(not a.no_install)
