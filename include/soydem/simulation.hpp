@@ -221,7 +221,7 @@ class Simulation {
   std::vector<int> group_pair_params_;    // each group's material pair, its index in pair_params_
   std::vector<double> body_moved_;          // largest displacement of a body's spheres since the build
   double max_body_moved_ = 0;               // the largest of them
-  std::vector<double> team_max_moved_;      // each thread's share's largest (update_sphere_positions)
+  std::vector<double> team_max_moved_;      // each thread's share's largest (advance_bodies)
   std::vector<double> wall_moved_;          // largest displacement of a wall group's points since the build
   std::vector<int> pair_group_start_;
   std::vector<int> group_active_start_;
@@ -237,18 +237,18 @@ class Simulation {
   };
   std::vector<GroupSpan> body_group_span_;
   ThreadSplit group_split_;                 // the force pass's ranges of groups
-  ThreadSplit body_split_;                  // the kicks', drift's and sphere pass's ranges of bodies
+  ThreadSplit body_split_;                  // advance_bodies' ranges of bodies (in batches of four)
   std::vector<Vec3> omega_;                 // world angular velocity of each body, this step
   std::vector<Vec3> spin_axis_;             // omega_ / |omega_| (zero when not rotating)
-  std::vector<Mat3> body_rotation_;         // orientation matrices, from update_sphere_positions
+  std::vector<Mat3> body_rotation_;         // orientation matrices, from advance_bodies
   std::vector<WallContactState> wcontacts_, wcontacts_next_;
   std::vector<std::vector<WallContactState>> wall_chunks_;  // per-thread wall queries, in candidate order
-  std::vector<int> wall_group_start_;      // wall contacts of one (body, group)
-  std::vector<std::vector<int>> wall_chunk_starts_;  // per thread: its part of wall_group_start_
+  ThreadSplit wall_split_;                  // the wall pass's runs of candidates (see wall_body_begin)
+  static constexpr int kWallBodyBlock = 64;  // the wall pass's runs and reaction sums are whole blocks of bodies
   struct WallReaction {
     Vec3 force{Vec3::Zero()}, torque{Vec3::Zero()};
   };
-  std::vector<WallReaction> wall_reaction_parts_;  // per block of wall contacts and wall group
+  std::vector<WallReaction> wall_reaction_parts_;  // per block of bodies and wall group
   std::vector<std::array<int, 3>> wall_candidates_;  // (sphere, group, shape) near each other
   std::vector<Vec3> ref_sphere_pos_;        // sphere positions at the last rebuild
   std::vector<Pose> ref_wall_pose_;
@@ -266,17 +266,18 @@ class Simulation {
                   std::vector<WallContact>& out) const;
   bool ellipsoid_contact_geometry(int body_a, int body_b, int sphere_a, int sphere_b, double& warm_start,
                                   double& overlap, Vec3& normal, Vec3& point, double& r_eff) const;
-  void update_sphere_positions();
+  void advance_bodies(double dt);  // half kick, drift and sphere positions (dt = 0: only the last)
   bool update_motion_bounds();  // fills body_moved_/wall_moved_; true when the skin is used up
   void rebuild_neighbours();
   void index_contacts();
   void put_restored_lists_in_order();
   void spatial_sort();
   void update_walls();
-  void compute_particle_forces();
-  void compute_wall_forces();
-  void kick(double half_dt, bool rotation_current);  // rotation_current: body_rotation_ is this step's
-  void drift(double dt);
+  void compute_forces(bool then_kick);  // then_kick: the step's second half kick too
+  int wall_body_begin(int t, int team) const;  // thread t's first body in the wall pass (t = team: all)
+  std::size_t wall_candidate_begin(int body) const;  // the first wall candidate of this body or a later one
+  void kick_body(std::size_t i, double half_dt, bool rotation_current);  // rotation_current: body_rotation_ is this step's
+  void drift_batch(std::size_t batch, double dt);  // bodies [4 batch, 4 batch + 4)
   void choose_time_step();
 };
 

@@ -182,7 +182,14 @@ void Simulation::save_state(std::string& bytes) const {
     }
     o(cand_key_, cand_a, cand_b, cand_warm_, cand_gap);
   }
-  o(wcontacts_, wall_group_start_, wall_candidates_, wall_cand_gap_);
+  // The format keeps the starts of the wall contacts' (body, wall group) runs; the force pass
+  // finds them itself now, so they are derived here and only checked on restore.
+  std::vector<int> wall_runs;
+  for (std::size_t c = 0; c < wcontacts_.size(); ++c)
+    if (c == 0 || wcontacts_[c].body != wcontacts_[c - 1].body || wcontacts_[c].group != wcontacts_[c - 1].group)
+      wall_runs.push_back(static_cast<int>(c));
+  wall_runs.push_back(static_cast<int>(wcontacts_.size()));
+  o(wcontacts_, wall_runs, wall_candidates_, wall_cand_gap_);
   const std::vector<Vec3> unused_ref_body;  // format 2 kept an (always empty) array here
   o(ref_sphere_pos_, unused_ref_body, ref_wall_pose_);
   for (const auto& w : walls_) o(w.pose, w.force, w.torque);
@@ -339,7 +346,6 @@ void Simulation::restore_state(std::string_view bytes) {
   for (std::size_t c = 0; c < cand_a.size(); ++c) s.cand_[c] = {cand_a[c], cand_b[c], cand_gap[c]};
   s.cand_warm_ = std::move(cand_warm);
   s.wcontacts_ = std::move(wc);
-  s.wall_group_start_ = std::move(wall_group_start);
   s.wall_candidates_ = std::move(wall_candidates);
   s.wall_cand_gap_ = std::move(wall_cand_gap);
   s.ref_sphere_pos_ = std::move(ref_sphere);

@@ -22,6 +22,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <tuple>
 
 namespace soydem {
 
@@ -107,14 +108,6 @@ void split_ranges(const ThreadSplit& split, std::size_t n, std::size_t min_items
     const int nn = static_cast<int>(n);
     f(static_cast<std::size_t>(split.begin(nn, me, team)), static_cast<std::size_t>(split.begin(nn, me + 1, team)), me,
       team);
-  });
-}
-
-// for i in [0, n): f(i), each thread over its range of `split`.
-template <class F>
-void split_for(const ThreadSplit& split, std::size_t n, std::size_t min_items, F&& f) {
-  split_ranges(split, n, min_items, [&](std::size_t i0, std::size_t i1, int, int) {
-    for (std::size_t i = i0; i < i1; ++i) f(i);
   });
 }
 
@@ -389,31 +382,23 @@ void Simulation::prepare() {
   prepared_ = true;
   need_rebuild_ = true;
   update_walls();
-  update_sphere_positions();
+  advance_bodies(0);  // the sphere positions
   rebuild_neighbours();
-  compute_particle_forces();  // each body's force and torque: gravity and its particle contacts
-  compute_wall_forces();      // and its wall contacts
+  compute_forces(false);  // each body's force and torque: gravity, its particle and wall contacts
 }
 
 // ---------------------------------------------------------------------------------------
 // Integration.
 
-void Simulation::kick(double h, bool rotation_current) {
-  const std::size_t n = bodies_.size();
-  if (rotation_current) {
-    split_for(body_split_, n, kParallelMin, [&](std::size_t i) {
-      bodies_.velocity[i] += (h / bodies_.mass[i]) * bodies_.force[i];
-      bodies_.angular_momentum_body[i] += h * (body_rotation_[i].transpose() * bodies_.torque[i]);
-    });
-    return;
-  }
-  split_for(body_split_, n, kParallelMin, [&](std::size_t i) {
-    bodies_.velocity[i] += (h / bodies_.mass[i]) * bodies_.force[i];
+void Simulation::kick_body(std::size_t i, double h, bool rotation_current) {
+  bodies_.velocity[i] += (h / bodies_.mass[i]) * bodies_.force[i];
+  if (rotation_current)
+    bodies_.angular_momentum_body[i] += h * (body_rotation_[i].transpose() * bodies_.torque[i]);
+  else
     bodies_.angular_momentum_body[i] += h * (bodies_.orientation[i].conjugate() * bodies_.torque[i]);
-  });
 }
 
-void Simulation::drift(double dt) {
+void Simulation::drift_batch(std::size_t batch, double dt) {
   const std::size_t n = bodies_.size();
   auto isotropic = [&](std::size_t i) {
     const Vec3& inv_i = bodies_.inv_inertia[i];
@@ -429,31 +414,30 @@ void Simulation::drift(double dt) {
   // Rotations four bodies at a time (SIMD over the bodies; the same bits as one at a time).
   // Batches start at fixed indices, whatever the thread count.
   constexpr std::size_t kLanes = engine::kIsotropicLanes;
-  split_for(body_split_, (n + kLanes - 1) / kLanes, kParallelMin / kLanes, [&](std::size_t batch) {
-    const std::size_t i0 = batch * kLanes, i1 = std::min(n, i0 + kLanes);
-    for (std::size_t i = i0; i < i1; ++i) bodies_.position[i] += dt * bodies_.velocity[i];
-    // A batch of one kind (all spheres, or none); a mixed or short batch goes one at a time.
-    std::size_t n_isotropic = 0;
-    for (std::size_t i = i0; i < i1; ++i) n_isotropic += isotropic(i);
-    if (i1 - i0 != kLanes || (n_isotropic != 0 && n_isotropic != kLanes)) {
-      for (std::size_t i = i0; i < i1; ++i) one_body(i);
-      return;
-    }
-    engine::RotorBatch<kLanes> rotors;
-    for (std::size_t l = 0; l < kLanes; ++l)
-      engine::load_rotor(rotors, static_cast<int>(l), bodies_.inv_inertia[i0 + l], bodies_.angular_momentum_body[i0 + l],
-                         bodies_.orientation[i0 + l]);
-    if (n_isotropic == kLanes)
-      engine::free_rotation_isotropic(dt, rotors);
-    else
-      engine::free_rotation(dt, rotors);
-    for (std::size_t l = 0; l < kLanes; ++l)
-      engine::store_rotor(rotors, static_cast<int>(l), bodies_.angular_momentum_body[i0 + l], bodies_.orientation[i0 + l]);
-  });
+  const std::size_t i0 = batch * kLanes, i1 = std::min(n, i0 + kLanes);
+  for (std::size_t i = i0; i < i1; ++i) bodies_.position[i] += dt * bodies_.velocity[i];
+  // A batch of one kind (all spheres, or none); a mixed or short batch goes one at a time.
+  std::size_t n_isotropic = 0;
+  for (std::size_t i = i0; i < i1; ++i) n_isotropic += isotropic(i);
+  if (i1 - i0 != kLanes || (n_isotropic != 0 && n_isotropic != kLanes)) {
+    for (std::size_t i = i0; i < i1; ++i) one_body(i);
+    return;
+  }
+  engine::RotorBatch<kLanes> rotors;
+  for (std::size_t l = 0; l < kLanes; ++l)
+    engine::load_rotor(rotors, static_cast<int>(l), bodies_.inv_inertia[i0 + l], bodies_.angular_momentum_body[i0 + l],
+                       bodies_.orientation[i0 + l]);
+  if (n_isotropic == kLanes)
+    engine::free_rotation_isotropic(dt, rotors);
+  else
+    engine::free_rotation(dt, rotors);
+  for (std::size_t l = 0; l < kLanes; ++l)
+    engine::store_rotor(rotors, static_cast<int>(l), bodies_.angular_momentum_body[i0 + l], bodies_.orientation[i0 + l]);
 }
 
-void Simulation::update_sphere_positions() {
+void Simulation::advance_bodies(double dt) {
   const std::size_t n = bodies_.size();
+  const bool move = dt > 0;
   body_rotation_.resize(n);
   // Each body's largest sphere displacement since the neighbour build comes with the new
   // positions, while they are in registers (update_motion_bounds uses it; a rebuild resets it).
@@ -463,7 +447,7 @@ void Simulation::update_sphere_positions() {
   // (a pass of its own re-read the matrices and momenta of every body).
   omega_.resize(n);
   spin_axis_.resize(n);
-  auto one_body = [&](std::size_t i) {
+  auto place_spheres = [&](std::size_t i) {
     // The arrays in locals: Eigen's stores may alias anything, so members would be re-read
     // from the object after every store (three loads a sphere; the step ran 6 % slower).
     const Vec3* offset = spheres_.offset.data();
@@ -483,27 +467,43 @@ void Simulation::update_sphere_positions() {
     }
     body_moved_[i] = d2;  // the root below
   };
+  // The three steps of a body one after the other, a batch of the drift's four bodies at a time,
+  // in one region: each body's data is read once, and a step has two forks and joins fewer.
   // The roots in a loop of their own: in the one above each body's waited for its chain (rotation,
   // angular velocity, root, division) with the next body's spheres still to come. Both loops in
   // one region and the same ranges, so a thread takes the roots of its own bodies and needs
-  // no barrier between them (a second region would add a fork and a join to every step).
+  // no barrier between them.
   // The largest displacement too (update_motion_bounds' test), each thread over its own bodies:
   // a serial pass over the array after the region was ~2 % of a two-thread step (the master
   // read the other thread's half).
+  constexpr std::size_t kLanes = engine::kIsotropicLanes;
+  const std::size_t n_batches = (n + kLanes - 1) / kLanes;
   team_max_moved_.assign(static_cast<std::size_t>(std::max(1, omp_get_max_threads())), 0.0);
-  // The bodies' ranges (this pass's and the kicks' and drift's) follow the threads' speeds in
-  // this pass, the largest of the three.
+  // The ranges of batches (this pass's and, in bodies, the second half kick's) follow the
+  // threads' speeds in this pass.
   body_split_.prepare(omp_get_max_threads());
-  split_ranges(body_split_, n, kParallelMin, [&](std::size_t i0, std::size_t i1, int me, int team) {
+  split_ranges(body_split_, n_batches, kParallelMin / kLanes, [&](std::size_t b0, std::size_t b1, int me, int team) {
     const double clock = omp_get_wtime();
-    for (std::size_t i = i0; i < i1; ++i) one_body(i);
+    const std::size_t i0 = b0 * kLanes, i1 = std::min(n, b1 * kLanes);
+    // A few batches at a time: a step that reads what the one before has just stored (the
+    // momenta, the orientations) waits for those stores when it comes right after them.
+    constexpr std::size_t kChunk = 8;
+    for (std::size_t c0 = b0; c0 < b1; c0 += kChunk) {
+      const std::size_t c1 = std::min(b1, c0 + kChunk);
+      const std::size_t j0 = c0 * kLanes, j1 = std::min(n, c1 * kLanes);
+      if (move) {
+        for (std::size_t i = j0; i < j1; ++i) kick_body(i, 0.5 * dt, false);  // the bodies may have been changed
+        for (std::size_t batch = c0; batch < c1; ++batch) drift_batch(batch, dt);
+      }
+      for (std::size_t i = j0; i < j1; ++i) place_spheres(i);
+    }
     double max_moved = 0;
     for (std::size_t i = i0; i < i1; ++i) {
       spin_axis_[i] = contact::spin_axis(omega_[i]);
       body_moved_[i] = std::sqrt(body_moved_[i]);
       max_moved = std::max(max_moved, body_moved_[i]);
     }
-    body_split_.record(me, team, omp_get_wtime() - clock, static_cast<int>(i1 - i0));
+    body_split_.record(me, team, omp_get_wtime() - clock, static_cast<int>(b1 - b0));
     team_max_moved_[static_cast<std::size_t>(me)] = max_moved;
   });
   body_split_.rebalance();
@@ -517,16 +517,12 @@ void Simulation::update_walls() {
 void Simulation::step() {
   if (!prepared_) prepare();
   const double dt = dt_info_.dt;
-  kick(0.5 * dt, false);  // the bodies may have been changed since the last step
-  drift(dt);
   time_ += dt;
   ++step_;
   update_walls();
-  update_sphere_positions();
+  advance_bodies(dt);  // half kick, drift, sphere positions
   if (need_rebuild_ || update_motion_bounds()) rebuild_neighbours();
-  compute_particle_forces();  // each body's force and torque: gravity and its particle contacts
-  compute_wall_forces();      // and its wall contacts
-  kick(0.5 * dt, true);  // body_rotation_ is this step's, from update_sphere_positions
+  compute_forces(true);  // each body's force and torque, then the second half kick
 }
 
 void Simulation::run_until(double t_end) {
@@ -541,7 +537,7 @@ void Simulation::run_until(double t_end) {
 bool Simulation::update_motion_bounds() {
   const std::size_t ns = spheres_.size(), nb = bodies_.size();
   if (ref_sphere_pos_.size() != ns || body_moved_.size() != nb) return true;
-  const double max_sphere = max_body_moved_;  // this step's, from update_sphere_positions
+  const double max_sphere = max_body_moved_;  // this step's, from advance_bodies
   // Walls: how far any point of a moving group may have travelled since the rebuild.
   double max_wall = 0;
   wall_moved_.assign(walls_.size(), 0.0);
@@ -647,7 +643,7 @@ void Simulation::spatial_sort() {
 void Simulation::rebuild_neighbours() {
   if (settings_.sort_interval > 0 && rebuilds_ % settings_.sort_interval == 0) {
     spatial_sort();
-    update_sphere_positions();
+    advance_bodies(0);  // the sphere positions in the new order
   }
   ++rebuilds_;
   need_rebuild_ = false;
@@ -813,7 +809,7 @@ void Simulation::rebuild_neighbours() {
       const int t = omp_get_thread_num(), nt = omp_get_num_threads();
       std::vector<WallContact> tmp;
       // Local lists, moved in at the end: the chunks' headers share a cache line (see
-      // compute_wall_forces).
+      // compute_forces).
       std::vector<std::array<int, 3>> out;
       std::vector<double> out_gap;
       const std::size_t i0 = share_begin(nb, t, nt), i1 = share_begin(nb, t + 1, nt);
@@ -868,6 +864,31 @@ void Simulation::rebuild_neighbours() {
 void Simulation::put_restored_lists_in_order() {
   if (!std::is_sorted(wcontacts_.begin(), wcontacts_.end(), wall_less))
     std::sort(wcontacts_.begin(), wcontacts_.end(), wall_less);
+  // The wall pass walks its candidates in the order of the contacts they give (wall_less: body,
+  // group, shape, sphere), the order they are built in, and splits them between the threads
+  // by body (wall_candidate_begin).
+  auto wall_candidate_less = [&](std::size_t x, std::size_t y) {
+    const auto& cx = wall_candidates_[x];
+    const auto& cy = wall_candidates_[y];
+    const int bx = spheres_.body[cx[0]], by = spheres_.body[cy[0]];
+    return std::tie(bx, cx[1], cx[2], cx[0]) < std::tie(by, cy[1], cy[2], cy[0]);
+  };
+  bool wall_in_order = true;
+  for (std::size_t q = 1; q < wall_candidates_.size() && wall_in_order; ++q)
+    wall_in_order = !wall_candidate_less(q, q - 1);
+  if (!wall_in_order) {
+    std::vector<std::size_t> order(wall_candidates_.size());
+    std::iota(order.begin(), order.end(), std::size_t{0});
+    std::stable_sort(order.begin(), order.end(), wall_candidate_less);
+    std::vector<std::array<int, 3>> candidates(order.size());
+    std::vector<double> gaps(order.size());
+    for (std::size_t q = 0; q < order.size(); ++q) {
+      candidates[q] = wall_candidates_[order[q]];
+      gaps[q] = wall_cand_gap_[order[q]];
+    }
+    wall_candidates_ = std::move(candidates);
+    wall_cand_gap_ = std::move(gaps);
+  }
   std::vector<std::pair<Candidate, double>> pair_cands;  // with the warm start
   for (std::size_t c0 = 0, c1 = 0; c0 < cand_key_.size(); c0 = c1) {
     c1 = c0 + 1;
@@ -1234,9 +1255,34 @@ struct TouchingAt {
   int group, sphere_a, sphere_b;
 };
 
-void Simulation::compute_particle_forces() {
-  // omega_ and spin_axis_ are this step's, from update_sphere_positions.
-  // Two passes in one parallel region. Geometry: every group's candidates, the touching ones
+int Simulation::wall_body_begin(int t, int team) const {
+  const int nb = static_cast<int>(bodies_.size());
+  if (t <= 0) return 0;
+  if (t >= team) return nb;
+  const int ncand = static_cast<int>(wall_candidates_.size());
+  int body = static_cast<int>(share_begin(static_cast<std::size_t>(nb), t, team));
+  if (ncand > 0) {
+    const int q = wall_split_.begin(ncand, t, team);
+    body = q < ncand ? spheres_.body[wall_candidates_[static_cast<std::size_t>(q)][0]] : nb;
+  }
+  return std::min(nb, (body + kWallBodyBlock - 1) / kWallBodyBlock * kWallBodyBlock);
+}
+
+std::size_t Simulation::wall_candidate_begin(int body) const {
+  // The candidates are in body order (rebuild_neighbours, put_restored_lists_in_order).
+  return static_cast<std::size_t>(
+      std::lower_bound(wall_candidates_.begin(), wall_candidates_.end(), body,
+                       [&](const std::array<int, 3>& c, int b) { return spheres_.body[c[0]] < b; }) -
+      wall_candidates_.begin());
+}
+
+void Simulation::compute_forces(bool then_kick) {
+  // omega_ and spin_axis_ are this step's, from advance_bodies.
+  // One parallel region: the particle contacts, then the wall contacts, then (then_kick) the
+  // second half kick. Separate regions cost a fork and a join each, and each began with the
+  // worker a few microseconds behind the master (per-thread timers, bench/RESULTS.md).
+  //
+  // Particle contacts, two passes. Geometry: every group's candidates, the touching ones
   // kept in the thread's own list. Then the new active list's layout (a prefix sum over the
   // groups' counts), and the law evaluation of each thread's own list, writing each contact to
   // its place with the history found in the previous list and adding the group's totals to its
@@ -1256,517 +1302,483 @@ void Simulation::compute_particle_forces() {
   std::vector<std::size_t> team_found(static_cast<std::size_t>(omp_get_max_threads()), 0);
   ThreadSplit& group_split = group_split_;
   group_split.prepare(omp_get_max_threads());
+  // Wall contacts: every candidate is queried and the new list built in key order, carrying
+  // history. Threads take contiguous runs of candidates and their lists are joined in thread
+  // order (each thread copying its own), so the list is the same whatever the thread count.
+  const std::size_t ncand = wall_candidates_.size();
+  const int nthreads = std::max(1, omp_get_max_threads());
+  if (static_cast<int>(wall_chunks_.size()) < nthreads) wall_chunks_.resize(nthreads);
+  std::vector<std::size_t> chunk_size(static_cast<std::size_t>(nthreads), 0);
+  wall_split_.prepare(nthreads);
+  wall_reaction_parts_.assign((nb + kWallBodyBlock - 1) / kWallBodyBlock * walls_.size(), WallReaction{});
+  const int nm = materials_.size();
+  const bool worth_it = ngroups >= 256 || ncand >= 512 || (then_kick && nb >= kParallelMin);
   dispatch_laws(settings_.contact, [&](auto kernel) {
     using Kernel = decltype(kernel);
-    maybe_parallel(ngroups >= 256, [&] {
-      static thread_local std::vector<TouchingAt> found_at;
-      static thread_local std::vector<TouchingGeometry> found;
-      // Filled by index, grown by hand and never shrunk: a push_back per sub-contact was not
-      // inlined in this large function (a call each, ~3 % of a dense step). Sized from the last
-      // step's contacts and grown by a quarter, not doubled (which had the old and the doubled
-      // buffer alive at once: the peak memory of a sphere bed).
-      auto ensure_room = [&](std::size_t need) {
-        if (found.size() >= need) return;
-        found.reserve(need);
-        found.resize(need);
-        found_at.reserve(need);
-        found_at.resize(need);
-      };
+    maybe_parallel(worth_it, [&] {
       const int team = omp_get_num_threads(), me = omp_get_thread_num();
-      // Each thread starts its own range of bodies' sums (the law pass below adds to them only
-      // after the barriers of the layout).
-      const std::size_t b_begin = share_begin(nb, me, team), b_end = share_begin(nb, me + 1, team);
-      for (std::size_t i = b_begin; i < b_end; ++i) {
-        bodies_.force[i] = bodies_.mass[i] * gravity;
-        bodies_.torque[i] = Vec3::Zero();
-      }
-      const std::size_t want = pcontacts_.size() / team + pcontacts_.size() / (8 * team) + 64;
-      // Nothing in them is needed now: a buffer too small, or more than twice too large (left by
-      // a run on fewer threads, or by another Simulation on this thread), is given back first, so
-      // that the old and the new one are never held at once.
-      if (found.size() < want || found.size() > 2 * want) {
-        std::vector<TouchingGeometry>().swap(found);
-        std::vector<TouchingAt>().swap(found_at);
-      }
-      ensure_room(want);
-      std::size_t n_found = 0;
-      // Static, not dynamic: each thread then takes the same groups (and so mostly the same
-      // bodies, which are sorted spatially) at every step, and their data stays in its core's
-      // cache. With dynamic chunks half of the group and contact records moved between the cores
-      // every step, and two threads ran no faster than one here (bench/RESULTS.md, 2026-12-14).
-      // One contiguous range per thread, so that each can lay out its own part of the list.
-      auto range_begin = [&](int t) { return group_split.begin(ngroups, t, team); };
-      const int g_begin = range_begin(me), g_end = range_begin(me + 1);
-      const double clock_geometry = omp_get_wtime();
-      // The highest body b of the groups up to the prefetch's: the groups come in order of body
-      // a, and a body's records are first needed when it appears as a group's b, which it does
-      // up to a few hundred bodies ahead of a. Each body's spheres (all of their lines) and
-      // records are asked for once, as it first appears.
-      int edge = g_begin < g_end ? groups_[g_begin].body_a - 1 : 0;
-      const int* first_sphere = bodies_.first_sphere.data();
-      for (int g = g_begin; g < g_end; ++g) {
-        // The spheres of a group's nearest pair lie anywhere in the sphere array (body b's most
-        // of all): ask for them a few groups ahead, from the dense group records (with the law
-        // pass's prefetch below: 16 000 clumps +9.5 % while the machine's memory was slow, no
-        // change while it was not; 4000 clumps +2-3 %); likewise the new bodies' records as
-        // they appear (above; 16 000 clumps +7.6 % with the wall pass's, 4000 unchanged), and
-        // a group's third candidate when it will be looked at, the first one not in its record
-        // (without it the pass took 1.95 s instead of 1.36 at 16 000 clumps; bench/RESULTS.md).
-        if (g + kPrefetchAhead < g_end) {
-          const int ahead = g + kPrefetchAhead;
-          const PairGroup& front_ahead = groups_[ahead];
-          if (const int b = front_ahead.body_b; b > edge) {
-            const int k0 = first_sphere[edge + 1], k1 = first_sphere[b + 1] - 1;
-            prefetch_records(sphere_pos + k0, sphere_pos + k1);
-            prefetch_records(sphere_rad + k0, sphere_rad + k1);
-            prefetch_records(&bodies_.position[edge + 1], &bodies_.position[b]);
-            prefetch_records(&body_moved_[edge + 1], &body_moved_[b]);
-            edge = b;
-          }
-          __builtin_prefetch(&sphere_pos[first_sphere[front_ahead.body_a] + front_ahead.local_a]);
-          __builtin_prefetch(&sphere_pos[first_sphere[front_ahead.body_b] + front_ahead.local_b]);
-          const double moved_ahead = body_moved_[front_ahead.body_a] + body_moved_[front_ahead.body_b];
-          if (front_ahead.next_gap2 <= moved_ahead + kGapRoundOff) __builtin_prefetch(&cand_[front_ahead.first_candidate + 2]);
-        }
-        const PairGroup& front = groups_[g];
-        const int a = front.body_a, b = front.body_b;
-        const Vec3& xa = bodies_.position[a];
-        const Vec3& xb = bodies_.position[b];
-        const bool was_active = group_active_start_[g + 1] > group_active_start_[g];
-        // Nothing touched before and the closest pair's gap is wider than the two bodies have
-        // moved, or their bounding spheres are apart: no contact of the pair can touch.
-        const double moved = body_moved_[a] + body_moved_[b] + kGapRoundOff;
-        if (!was_active && (front.gap > moved || (xa - xb).squaredNorm() >= front.reach2)) continue;
-        const int c0 = static_cast<int>(front.first_candidate);
-        const std::size_t first_found = n_found;
-        auto accept = [&](int ka, int kb, const TouchingGeometry& tg) [[gnu::always_inline]] {
-          if (n_found == found.size()) ensure_room(n_found + n_found / 4 + 64);
-          found_at[n_found] = {g, ka, kb};
-          found[n_found] = tg;
-          ++n_found;
+      double clock_split = 0;  // from the particle pass's last barrier (wall_split_)
+      // The two passes as functions of their own (as the regions' bodies were before they
+      // shared one): inlined into one, the geometry's sphere-pair test went out of line.
+      auto particle_pass = [&]() __attribute__((noinline)) {
+        static thread_local std::vector<TouchingAt> found_at;
+        static thread_local std::vector<TouchingGeometry> found;
+        // Filled by index, grown by hand and never shrunk: a push_back per sub-contact was not
+        // inlined in this large function (a call each, ~3 % of a dense step). Sized from the last
+        // step's contacts and grown by a quarter, not doubled (which had the old and the doubled
+        // buffer alive at once: the peak memory of a sphere bed).
+        auto ensure_room = [&](std::size_t need) {
+          if (found.size() >= need) return;
+          found.reserve(need);
+          found.resize(need);
+          found_at.reserve(need);
+          found_at.resize(need);
         };
-        if (front.gap > moved) {
-          // No candidate of the group can touch (gap order): an active group ends here.
-        } else if (front.spheres) {
-          // Only the test here; the closed form (a root and three divisions) is left to the law's
-          // lanes, where it takes vector instructions (contact_geometry in contact_lanes.hpp).
-          auto sphere_pair = [&](int ka, int kb) [[gnu::always_inline]] {
-            const Vec3& pb = sphere_pos[kb];
-            const Vec3 d = sphere_pos[ka] - pb;
-            const double dist2 = d.squaredNorm(), reach = sphere_rad[ka] + sphere_rad[kb];
-            if (dist2 < reach * reach && dist2 != 0.0) accept(ka, kb, {d, pb, sphere_rad[ka], sphere_rad[kb]});
-          };
-          const int first_a = first_sphere[a], first_b = first_sphere[b];
-          sphere_pair(first_a + front.local_a, first_b + front.local_b);
-          if (front.next_gap <= moved) sphere_pair(first_a + front.local_a2, first_b + front.local_b2);
-          if (front.next_gap2 <= moved)
-            for (int c = c0 + 2, c1 = pair_group_start_[g + 1]; c < c1; ++c) {
-              if (cand_[c].gap > moved) break;  // and so are the rest (gap order)
-              sphere_pair(cand_[c].sphere_a, cand_[c].sphere_b);
+        // Each thread starts its own range of bodies' sums (the law pass below adds to them only
+        // after the barriers of the layout).
+        const std::size_t b_begin = share_begin(nb, me, team), b_end = share_begin(nb, me + 1, team);
+        for (std::size_t i = b_begin; i < b_end; ++i) {
+          bodies_.force[i] = bodies_.mass[i] * gravity;
+          bodies_.torque[i] = Vec3::Zero();
+        }
+        const std::size_t want = pcontacts_.size() / team + pcontacts_.size() / (8 * team) + 64;
+        // Nothing in them is needed now: a buffer too small, or more than twice too large (left by
+        // a run on fewer threads, or by another Simulation on this thread), is given back first, so
+        // that the old and the new one are never held at once.
+        if (found.size() < want || found.size() > 2 * want) {
+          std::vector<TouchingGeometry>().swap(found);
+          std::vector<TouchingAt>().swap(found_at);
+        }
+        ensure_room(want);
+        std::size_t n_found = 0;
+        // Static, not dynamic: each thread then takes the same groups (and so mostly the same
+        // bodies, which are sorted spatially) at every step, and their data stays in its core's
+        // cache. With dynamic chunks half of the group and contact records moved between the cores
+        // every step, and two threads ran no faster than one here (bench/RESULTS.md, 2026-12-14).
+        // One contiguous range per thread, so that each can lay out its own part of the list.
+        auto range_begin = [&](int t) { return group_split.begin(ngroups, t, team); };
+        const int g_begin = range_begin(me), g_end = range_begin(me + 1);
+        const double clock_geometry = omp_get_wtime();
+        // The highest body b of the groups up to the prefetch's: the groups come in order of body
+        // a, and a body's records are first needed when it appears as a group's b, which it does
+        // up to a few hundred bodies ahead of a. Each body's spheres (all of their lines) and
+        // records are asked for once, as it first appears.
+        int edge = g_begin < g_end ? groups_[g_begin].body_a - 1 : 0;
+        const int* first_sphere = bodies_.first_sphere.data();
+        for (int g = g_begin; g < g_end; ++g) {
+          // The spheres of a group's nearest pair lie anywhere in the sphere array (body b's most
+          // of all): ask for them a few groups ahead, from the dense group records (with the law
+          // pass's prefetch below: 16 000 clumps +9.5 % while the machine's memory was slow, no
+          // change while it was not; 4000 clumps +2-3 %); likewise the new bodies' records as
+          // they appear (above; 16 000 clumps +7.6 % with the wall pass's, 4000 unchanged), and
+          // a group's third candidate when it will be looked at, the first one not in its record
+          // (without it the pass took 1.95 s instead of 1.36 at 16 000 clumps; bench/RESULTS.md).
+          if (g + kPrefetchAhead < g_end) {
+            const int ahead = g + kPrefetchAhead;
+            const PairGroup& front_ahead = groups_[ahead];
+            if (const int b = front_ahead.body_b; b > edge) {
+              const int k0 = first_sphere[edge + 1], k1 = first_sphere[b + 1] - 1;
+              prefetch_records(sphere_pos + k0, sphere_pos + k1);
+              prefetch_records(sphere_rad + k0, sphere_rad + k1);
+              prefetch_records(&bodies_.position[edge + 1], &bodies_.position[b]);
+              prefetch_records(&body_moved_[edge + 1], &body_moved_[b]);
+              edge = b;
             }
-        } else {
-          for (int c = c0, c1 = pair_group_start_[g + 1]; c < c1; ++c) {
-            if (cand_[c].gap > moved) break;
-            TouchingGeometry tg;
-            if (ellipsoid_contact_geometry(a, b, cand_[c].sphere_a, cand_[c].sphere_b, cand_warm_[c], tg.overlap,
-                                           tg.normal, tg.point, tg.r_eff))
-              accept(cand_[c].sphere_a, cand_[c].sphere_b, tg);
+            __builtin_prefetch(&sphere_pos[first_sphere[front_ahead.body_a] + front_ahead.local_a]);
+            __builtin_prefetch(&sphere_pos[first_sphere[front_ahead.body_b] + front_ahead.local_b]);
+            const double moved_ahead = body_moved_[front_ahead.body_a] + body_moved_[front_ahead.body_b];
+            if (front_ahead.next_gap2 <= moved_ahead + kGapRoundOff) __builtin_prefetch(&cand_[front_ahead.first_candidate + 2]);
           }
-        }
-        // Back to key order (the active list's order, which the history merge below needs);
-        // a group rarely has more than a few touching sub-contacts.
-        for (std::size_t q = first_found + 1; q < n_found; ++q)
-          for (std::size_t r = q; r > first_found && key_before(found_at[r], found_at[r - 1]); --r) {
-            std::swap(found_at[r], found_at[r - 1]);
-            std::swap(found[r], found[r - 1]);
-          }
-        new_start[g + 1] = static_cast<int>(n_found - first_found);  // this group's count, summed below
-      }
-      // The layout: each thread turns its own groups' counts into starts, from the contacts
-      // found by the threads before it (a serial sum over all the groups was ~2 % of a
-      // two-thread step).
-      team_found[me] = n_found;
-      double busy = omp_get_wtime() - clock_geometry;
-#pragma omp barrier
-      int start = 0;
-      for (int t = 0; t < me; ++t) start += static_cast<int>(team_found[t]);
-      for (int g = g_begin; g < g_end; ++g) new_start[g + 1] = start += new_start[g + 1];
-#pragma omp single
-      {
-        // Grown by an eighth when short, not doubled as resize would (two lists of 128 bytes
-        // per contact: a doubling was the peak memory of a bed of single spheres).
-        std::size_t n_new = 0;
-        for (int t = 0; t < team; ++t) n_new += team_found[t];
-        auto resize_growing_by_an_eighth = [n_new](auto& v) {
-          if (v.capacity() < n_new) v.reserve(n_new + n_new / 8 + 16);
-          v.resize(n_new);
-        };
-        resize_growing_by_an_eighth(pcontacts_next_);
-        resize_growing_by_an_eighth(group_totals_);
-      }  // implicit barrier: the layout is known to all
-      const double clock_law = omp_get_wtime();
-      // The laws a block of contacts at a time (ForceKernel::evaluate_lanes): the block is filled
-      // in list order, from one group after another (each lane with its material pair), evaluated
-      // when full, then emptied in the same order into the list and the groups' sums, so that
-      // every sum is taken in the order it was before.
-      using Lanes = contact::ContactLanes;
-      static thread_local Lanes lanes{};  // zeroed: a padding lane holds finite numbers
-      typename Kernel::Batch batch{lanes, pair_params_.data(), settings_.contact.attractive_normal_force, dt};
-      Vec3 f_sum = Vec3::Zero(), ta_sum = Vec3::Zero(), tb_sum = Vec3::Zero();  // of the group being emptied
-      auto drain = [&](int l, int slot, int g) {
-        ContactState& pc = pcontacts_next_[slot];
-        Kernel::take_history(lanes, l, pc.history);
-        pc.force = Lanes::vec(lanes.force, l);
-        f_sum += pc.force;
-        ta_sum += Lanes::vec(lanes.torque_a, l);
-        tb_sum += Lanes::vec(lanes.torque_b, l);
-        if (slot + 1 < new_start[g + 1]) return;  // the group goes on
-        group_totals_[new_start[g]] = {f_sum, ta_sum, tb_sum};
-        // Straight into the sums of the bodies whose groups are all this thread's: they get
-        // their groups' totals in group order, the order of a body's group list, so the bits
-        // are those of summing that list afterwards (which the rest get below), on any thread
-        // count. That separate pass cost 8-11 % of a dense step, all in its own loop overhead.
-        const int ga = groups_[g].body_a, gb = groups_[g].body_b;
-        const GroupSpan& span_a = body_group_span_[ga];
-        if (span_a.first >= g_begin && span_a.last < g_end) {
-          bodies_.force[ga] += f_sum;
-          bodies_.torque[ga] += ta_sum;
-        }
-        const GroupSpan& span_b = body_group_span_[gb];
-        if (span_b.first >= g_begin && span_b.last < g_end) {
-          bodies_.force[gb] -= f_sum;
-          bodies_.torque[gb] += tb_sum;
-        }
-        f_sum = ta_sum = tb_sum = Vec3::Zero();
-      };
-      for (std::size_t q0 = 0; q0 < n_found;) {
-        const int g = found_at[q0].group;
-        // Likewise the motion of body b of a group a few contacts ahead.
-        if (q0 + kPrefetchAhead < n_found) {
-          const int b_ahead = groups_[found_at[q0 + kPrefetchAhead].group].body_b;
-          __builtin_prefetch(&bodies_.position[b_ahead]);
-          __builtin_prefetch(&bodies_.velocity[b_ahead]);
-          __builtin_prefetch(&omega_[b_ahead]);
-          __builtin_prefetch(&spin_axis_[b_ahead]);
-        }
-        std::size_t q1 = q0;
-        while (q1 < n_found && found_at[q1].group == g) ++q1;
-        const int a = groups_[g].body_a, b = groups_[g].body_b;
-        const Vec3& xa = bodies_.position[a];
-        const Vec3& xb = bodies_.position[b];
-        const double ma = bodies_.mass[a], mb = bodies_.mass[b];
-        const double m_eff = ma * mb / (ma + mb);
-        const Vec3& wa = omega_[a];
-        const Vec3& wb = omega_[b];
-        const Vec3& va = bodies_.velocity[a];
-        const Vec3& vb = bodies_.velocity[b];
-        const PairParameters& pp = pair_params_[group_pair_params_[g]];
-        const bool spheres = groups_[g].spheres;
-        // A sphere pair's complete geometry where the fill needs it (rarely: the damping
-        // rescales, the EPSD rolling inertia), from the same formula.
-        auto complete = [&](std::size_t q) {
-          TouchingGeometry tg = found[q];
-          if (spheres) {
-            const int ka = found_at[q].sphere_a, kb = found_at[q].sphere_b;
-            sphere_pair_geometry(sphere_pos[ka], sphere_pos[kb], sphere_rad[ka], sphere_rad[kb], tg);
-          }
-          return tg;
-        };
-        const auto [sn, st] = Kernel::damping_scales(pp, settings_.contact, q1 - q0, [&](std::size_t q) {
-          const TouchingGeometry tg = complete(q0 + q);
-          return std::pair{tg.r_eff, tg.overlap};
-        });
-        double i_roll = 0;
-        if constexpr (Kernel::needs_rolling_inertia) {
-          const Vec3 p0 = complete(q0).point;
-          const double ia = mean_inertia(bodies_.inv_inertia[a]) + ma * (p0 - xa).squaredNorm();
-          const double ib = mean_inertia(bodies_.inv_inertia[b]) + mb * (p0 - xb).squaredNorm();
-          i_roll = ia * ib / (ia + ib);
-        }
-        const Vec3 dv = va - vb;
-        int old = group_active_start_[g];
-        const int old_end = group_active_start_[g + 1];
-        for (std::size_t q = q0; q < q1; ++q) {
-          const int slot = new_start[g] + static_cast<int>(q - q0);
-          ContactState& pc = pcontacts_next_[slot];
-          // The key from data already in cache, rather than one more scattered load.
-          pc.key = pair_key(a, b, found_at[q].sphere_a - bodies_.first_sphere[a],
-                            found_at[q].sphere_b - bodies_.first_sphere[b]);
-          while (old < old_end && pcontacts_[old].key < pc.key) ++old;
-          const int l = batch.lane(group_pair_params_[g], slot, g, drain);
-          Kernel::put_history(lanes, l, old < old_end && pcontacts_[old].key == pc.key ? pcontacts_[old].history
-                                                                                       : ContactHistory{});
-          const TouchingGeometry& tg = found[q];  // a sphere pair's as found (see TouchingGeometry)
-          Kernel::put_contact(lanes, l, spheres, tg.overlap, tg.r_eff, m_eff, sn, st, tg.normal, tg.point - xa,
-                              tg.point - xb, dv);
-          Kernel::put_bodies(lanes, l, wa, wb, spin_axis_[a], spin_axis_[b], i_roll);
-        }
-        q0 = q1;
-      }
-      batch.flush(drain);
-      busy += omp_get_wtime() - clock_law;
-      group_split.record(me, team, busy, g_end - g_begin);
-      if (team == 1) return;
-      // The ranges' bounds once: a division per body and bound (share_begin) made this loop the
-      // second thread's longest wait at the step's end. Kept per thread like the buffers above
-      // (no allocation a step).
-      static thread_local std::vector<int> range_at;
-      range_at.resize(static_cast<std::size_t>(team) + 1);
-      for (int t = 0; t <= team; ++t) range_at[static_cast<std::size_t>(t)] = range_begin(t);
-#pragma omp barrier
-      // Bodies with groups on two threads' ranges (near a boundary), in the same order.
-      for (std::size_t i = b_begin; i < b_end; ++i) {
-        const GroupSpan& span = body_group_span_[i];
-        if (span.first < 0) continue;
-        std::size_t t = 0;
-        while (range_at[t + 1] <= span.first) ++t;
-        if (span.last < range_at[t + 1]) continue;  // summed above
-        Vec3 f = bodies_.mass[i] * gravity, torque = Vec3::Zero();
-        for (int q = body_group_start_[i]; q < body_group_start_[i + 1]; ++q) {
-          const int e = body_group_list_[q];
-          const int grp = e >> 1;
-          const int slot = new_start[grp];
-          if (new_start[grp + 1] == slot) continue;  // nothing touches
-          const GroupTotals& tot = group_totals_[slot];
-          if ((e & 1) == 0) {
-            f += tot.force;
-            torque += tot.torque_a;
+          const PairGroup& front = groups_[g];
+          const int a = front.body_a, b = front.body_b;
+          const Vec3& xa = bodies_.position[a];
+          const Vec3& xb = bodies_.position[b];
+          const bool was_active = group_active_start_[g + 1] > group_active_start_[g];
+          // Nothing touched before and the closest pair's gap is wider than the two bodies have
+          // moved, or their bounding spheres are apart: no contact of the pair can touch.
+          const double moved = body_moved_[a] + body_moved_[b] + kGapRoundOff;
+          if (!was_active && (front.gap > moved || (xa - xb).squaredNorm() >= front.reach2)) continue;
+          const int c0 = static_cast<int>(front.first_candidate);
+          const std::size_t first_found = n_found;
+          auto accept = [&](int ka, int kb, const TouchingGeometry& tg) [[gnu::always_inline]] {
+            if (n_found == found.size()) ensure_room(n_found + n_found / 4 + 64);
+            found_at[n_found] = {g, ka, kb};
+            found[n_found] = tg;
+            ++n_found;
+          };
+          if (front.gap > moved) {
+            // No candidate of the group can touch (gap order): an active group ends here.
+          } else if (front.spheres) {
+            // Only the test here; the closed form (a root and three divisions) is left to the law's
+            // lanes, where it takes vector instructions (contact_geometry in contact_lanes.hpp).
+            auto sphere_pair = [&](int ka, int kb) [[gnu::always_inline]] {
+              const Vec3& pb = sphere_pos[kb];
+              const Vec3 d = sphere_pos[ka] - pb;
+              const double dist2 = d.squaredNorm(), reach = sphere_rad[ka] + sphere_rad[kb];
+              if (dist2 < reach * reach && dist2 != 0.0) accept(ka, kb, {d, pb, sphere_rad[ka], sphere_rad[kb]});
+            };
+            const int first_a = first_sphere[a], first_b = first_sphere[b];
+            sphere_pair(first_a + front.local_a, first_b + front.local_b);
+            if (front.next_gap <= moved) sphere_pair(first_a + front.local_a2, first_b + front.local_b2);
+            if (front.next_gap2 <= moved)
+              for (int c = c0 + 2, c1 = pair_group_start_[g + 1]; c < c1; ++c) {
+                if (cand_[c].gap > moved) break;  // and so are the rest (gap order)
+                sphere_pair(cand_[c].sphere_a, cand_[c].sphere_b);
+              }
           } else {
-            f -= tot.force;
-            torque += tot.torque_b;
+            for (int c = c0, c1 = pair_group_start_[g + 1]; c < c1; ++c) {
+              if (cand_[c].gap > moved) break;
+              TouchingGeometry tg;
+              if (ellipsoid_contact_geometry(a, b, cand_[c].sphere_a, cand_[c].sphere_b, cand_warm_[c], tg.overlap,
+                                             tg.normal, tg.point, tg.r_eff))
+                accept(cand_[c].sphere_a, cand_[c].sphere_b, tg);
+            }
+          }
+          // Back to key order (the active list's order, which the history merge below needs);
+          // a group rarely has more than a few touching sub-contacts.
+          for (std::size_t q = first_found + 1; q < n_found; ++q)
+            for (std::size_t r = q; r > first_found && key_before(found_at[r], found_at[r - 1]); --r) {
+              std::swap(found_at[r], found_at[r - 1]);
+              std::swap(found[r], found[r - 1]);
+            }
+          new_start[g + 1] = static_cast<int>(n_found - first_found);  // this group's count, summed below
+        }
+        // The layout: each thread turns its own groups' counts into starts, from the contacts
+        // found by the threads before it (a serial sum over all the groups was ~2 % of a
+        // two-thread step).
+        team_found[me] = n_found;
+        double busy = omp_get_wtime() - clock_geometry;
+#pragma omp barrier
+        int start = 0;
+        for (int t = 0; t < me; ++t) start += static_cast<int>(team_found[t]);
+        for (int g = g_begin; g < g_end; ++g) new_start[g + 1] = start += new_start[g + 1];
+#pragma omp single
+        {
+          // Grown by an eighth when short, not doubled as resize would (two lists of 128 bytes
+          // per contact: a doubling was the peak memory of a bed of single spheres).
+          std::size_t n_new = 0;
+          for (int t = 0; t < team; ++t) n_new += team_found[t];
+          auto resize_growing_by_an_eighth = [n_new](auto& v) {
+            if (v.capacity() < n_new) v.reserve(n_new + n_new / 8 + 16);
+            v.resize(n_new);
+          };
+          resize_growing_by_an_eighth(pcontacts_next_);
+          resize_growing_by_an_eighth(group_totals_);
+        }  // implicit barrier: the layout is known to all
+        const double clock_law = omp_get_wtime();
+        // The laws a block of contacts at a time (ForceKernel::evaluate_lanes): the block is filled
+        // in list order, from one group after another (each lane with its material pair), evaluated
+        // when full, then emptied in the same order into the list and the groups' sums, so that
+        // every sum is taken in the order it was before.
+        using Lanes = contact::ContactLanes;
+        static thread_local Lanes lanes{};  // zeroed: a padding lane holds finite numbers
+        typename Kernel::Batch batch{lanes, pair_params_.data(), settings_.contact.attractive_normal_force, dt};
+        Vec3 f_sum = Vec3::Zero(), ta_sum = Vec3::Zero(), tb_sum = Vec3::Zero();  // of the group being emptied
+        auto drain = [&](int l, int slot, int g) {
+          ContactState& pc = pcontacts_next_[slot];
+          Kernel::take_history(lanes, l, pc.history);
+          pc.force = Lanes::vec(lanes.force, l);
+          f_sum += pc.force;
+          ta_sum += Lanes::vec(lanes.torque_a, l);
+          tb_sum += Lanes::vec(lanes.torque_b, l);
+          if (slot + 1 < new_start[g + 1]) return;  // the group goes on
+          group_totals_[new_start[g]] = {f_sum, ta_sum, tb_sum};
+          // Straight into the sums of the bodies whose groups are all this thread's: they get
+          // their groups' totals in group order, the order of a body's group list, so the bits
+          // are those of summing that list afterwards (which the rest get below), on any thread
+          // count. That separate pass cost 8-11 % of a dense step, all in its own loop overhead.
+          const int ga = groups_[g].body_a, gb = groups_[g].body_b;
+          const GroupSpan& span_a = body_group_span_[ga];
+          if (span_a.first >= g_begin && span_a.last < g_end) {
+            bodies_.force[ga] += f_sum;
+            bodies_.torque[ga] += ta_sum;
+          }
+          const GroupSpan& span_b = body_group_span_[gb];
+          if (span_b.first >= g_begin && span_b.last < g_end) {
+            bodies_.force[gb] -= f_sum;
+            bodies_.torque[gb] += tb_sum;
+          }
+          f_sum = ta_sum = tb_sum = Vec3::Zero();
+        };
+        for (std::size_t q0 = 0; q0 < n_found;) {
+          const int g = found_at[q0].group;
+          // Likewise the motion of body b of a group a few contacts ahead.
+          if (q0 + kPrefetchAhead < n_found) {
+            const int b_ahead = groups_[found_at[q0 + kPrefetchAhead].group].body_b;
+            __builtin_prefetch(&bodies_.position[b_ahead]);
+            __builtin_prefetch(&bodies_.velocity[b_ahead]);
+            __builtin_prefetch(&omega_[b_ahead]);
+            __builtin_prefetch(&spin_axis_[b_ahead]);
+          }
+          std::size_t q1 = q0;
+          while (q1 < n_found && found_at[q1].group == g) ++q1;
+          const int a = groups_[g].body_a, b = groups_[g].body_b;
+          const Vec3& xa = bodies_.position[a];
+          const Vec3& xb = bodies_.position[b];
+          const double ma = bodies_.mass[a], mb = bodies_.mass[b];
+          const double m_eff = ma * mb / (ma + mb);
+          const Vec3& wa = omega_[a];
+          const Vec3& wb = omega_[b];
+          const Vec3& va = bodies_.velocity[a];
+          const Vec3& vb = bodies_.velocity[b];
+          const PairParameters& pp = pair_params_[group_pair_params_[g]];
+          const bool spheres = groups_[g].spheres;
+          // A sphere pair's complete geometry where the fill needs it (rarely: the damping
+          // rescales, the EPSD rolling inertia), from the same formula.
+          auto complete = [&](std::size_t q) {
+            TouchingGeometry tg = found[q];
+            if (spheres) {
+              const int ka = found_at[q].sphere_a, kb = found_at[q].sphere_b;
+              sphere_pair_geometry(sphere_pos[ka], sphere_pos[kb], sphere_rad[ka], sphere_rad[kb], tg);
+            }
+            return tg;
+          };
+          const auto [sn, st] = Kernel::damping_scales(pp, settings_.contact, q1 - q0, [&](std::size_t q) {
+            const TouchingGeometry tg = complete(q0 + q);
+            return std::pair{tg.r_eff, tg.overlap};
+          });
+          double i_roll = 0;
+          if constexpr (Kernel::needs_rolling_inertia) {
+            const Vec3 p0 = complete(q0).point;
+            const double ia = mean_inertia(bodies_.inv_inertia[a]) + ma * (p0 - xa).squaredNorm();
+            const double ib = mean_inertia(bodies_.inv_inertia[b]) + mb * (p0 - xb).squaredNorm();
+            i_roll = ia * ib / (ia + ib);
+          }
+          const Vec3 dv = va - vb;
+          int old = group_active_start_[g];
+          const int old_end = group_active_start_[g + 1];
+          for (std::size_t q = q0; q < q1; ++q) {
+            const int slot = new_start[g] + static_cast<int>(q - q0);
+            ContactState& pc = pcontacts_next_[slot];
+            // The key from data already in cache, rather than one more scattered load.
+            pc.key = pair_key(a, b, found_at[q].sphere_a - bodies_.first_sphere[a],
+                              found_at[q].sphere_b - bodies_.first_sphere[b]);
+            while (old < old_end && pcontacts_[old].key < pc.key) ++old;
+            const int l = batch.lane(group_pair_params_[g], slot, g, drain);
+            Kernel::put_history(lanes, l, old < old_end && pcontacts_[old].key == pc.key ? pcontacts_[old].history
+                                                                                         : ContactHistory{});
+            const TouchingGeometry& tg = found[q];  // a sphere pair's as found (see TouchingGeometry)
+            Kernel::put_contact(lanes, l, spheres, tg.overlap, tg.r_eff, m_eff, sn, st, tg.normal, tg.point - xa,
+                                tg.point - xb, dv);
+            Kernel::put_bodies(lanes, l, wa, wb, spin_axis_[a], spin_axis_[b], i_roll);
+          }
+          q0 = q1;
+        }
+        batch.flush(drain);
+        busy += omp_get_wtime() - clock_law;
+        group_split.record(me, team, busy, g_end - g_begin);
+        if (team > 1) {
+          // The ranges' bounds once: a division per body and bound (share_begin) made this loop the
+          // second thread's longest wait at the step's end. Kept per thread like the buffers above
+          // (no allocation a step).
+          static thread_local std::vector<int> range_at;
+          range_at.resize(static_cast<std::size_t>(team) + 1);
+          for (int t = 0; t <= team; ++t) range_at[static_cast<std::size_t>(t)] = range_begin(t);
+#pragma omp barrier
+          clock_split = omp_get_wtime();
+          // Bodies with groups on two threads' ranges (near a boundary), in the same order.
+          for (std::size_t i = b_begin; i < b_end; ++i) {
+            const GroupSpan& span = body_group_span_[i];
+            if (span.first < 0) continue;
+            std::size_t t = 0;
+            while (range_at[t + 1] <= span.first) ++t;
+            if (span.last < range_at[t + 1]) continue;  // summed above
+            Vec3 f = bodies_.mass[i] * gravity, torque = Vec3::Zero();
+            for (int q = body_group_start_[i]; q < body_group_start_[i + 1]; ++q) {
+              const int e = body_group_list_[q];
+              const int grp = e >> 1;
+              const int slot = new_start[grp];
+              if (new_start[grp + 1] == slot) continue;  // nothing touches
+              const GroupTotals& tot = group_totals_[slot];
+              if ((e & 1) == 0) {
+                f += tot.force;
+                torque += tot.torque_a;
+              } else {
+                f -= tot.force;
+                torque += tot.torque_b;
+              }
+            }
+            bodies_.force[i] = f;
+            bodies_.torque[i] = torque;
           }
         }
-        bodies_.force[i] = f;
-        bodies_.torque[i] = torque;
-      }
+      };
+      particle_pass();
+      // Wall contacts. Each thread queries its own run of candidates, evaluates their laws on
+      // its own list and sums them onto its own bodies: the runs begin at a block of
+      // kWallBodyBlock bodies, so that a body's contacts (and a block's, for the reactions) are
+      // all one thread's. The queries need only the sphere positions and the walls: no barrier
+      // before them. The runs follow the threads' speeds from the particle pass's last barrier on,
+      // so that they also even out the particle pass's last loop.
+      auto wall_pass = [&]() __attribute__((noinline)) {
+        if (team == 1) clock_split = omp_get_wtime();
+        const int body_begin = wall_body_begin(me, team), body_end = wall_body_begin(me + 1, team);
+        const std::size_t k0 = wall_candidate_begin(body_begin), k1 = wall_candidate_begin(body_end);
+        // The threads' list headers sit side by side in wall_chunks_ (one cache line): pushing
+        // through them made both cores write that line at every contact, and the queries ran no
+        // faster on two threads than on one. Each thread fills its own local list instead.
+        std::vector<WallContactState> out;
+        out.swap(wall_chunks_[me]);  // keeps the capacity from the last step
+        out.clear();
+        static thread_local std::vector<WallContact> found;  // kept, as `sub` below
+        auto old = wcontacts_.end();
+        bool searched = false;
+        for (std::size_t q = k0; q < k1; ++q) {
+          // The candidates' spheres are every few bodies apart (those near a wall): too far apart
+          // for the hardware's stream prefetch, and a large bed's sphere records have left the
+          // cache since the particle pass read them.
+          if (q + kPrefetchAhead < k1) {
+            const int k_ahead = wall_candidates_[q + kPrefetchAhead][0];
+            __builtin_prefetch(&spheres_.body[k_ahead]);
+            __builtin_prefetch(&spheres_.position[k_ahead]);
+            __builtin_prefetch(&spheres_.radius[k_ahead]);
+          }
+          const auto& cand = wall_candidates_[q];
+          const int k = cand[0], g = cand[1], s = cand[2];
+          if (wall_cand_gap_[q] > body_moved_[spheres_.body[k]] + wall_moved_[g] + kGapRoundOff) continue;
+          const WallGroup& w = walls_[g];
+          const bool world_frame = is_identity(w.pose);
+          found.clear();
+          query_wall(spheres_.body[k], k, w, *w.shapes[s], 0.0, found);
+          if (found.size() > 1)
+            std::sort(found.begin(), found.end(), [](const auto& x, const auto& y) { return x.feature < y.feature; });
+          for (const WallContact& wc : found) {
+            if (!(wc.overlap > 0)) continue;
+            WallContactState st;
+            st.body = spheres_.body[k];
+            st.sphere = k;
+            st.group = g;
+            st.shape = s;
+            st.feature = wc.feature;
+            st.overlap = wc.overlap;
+            st.point = world_frame ? wc.point : w.pose.to_world(wc.point);
+            // Reuse .force as scratch for the world normal until the force is evaluated.
+            st.force = world_frame ? wc.normal : Vec3(w.pose.rotation * wc.normal);
+            // This thread's contacts come in wall_less order: the first is searched for, the rest
+            // found by walking on from there.
+            if (!searched) {
+              old = std::lower_bound(wcontacts_.begin(), wcontacts_.end(), st, wall_less);
+              searched = true;
+            }
+            while (old != wcontacts_.end() && wall_less(*old, st)) ++old;
+            if (old != wcontacts_.end() && !wall_less(st, *old)) st.history = old->history;
+            out.push_back(st);
+          }
+        }
+        // The laws, one (body, wall group) run of the thread's list at a time.
+        static thread_local std::vector<SubContact> sub;  // kept: no allocation a step
+        using Lanes = contact::ContactLanes;
+        static thread_local Lanes lanes{};  // zeroed: a padding lane holds finite numbers
+        typename Kernel::Batch batch{lanes, pair_params_.data(), settings_.contact.attractive_normal_force, dt};
+        auto drain = [&](int l, int c, int) {
+          WallContactState& st = out[static_cast<std::size_t>(c)];
+          Kernel::take_history(lanes, l, st.history);
+          st.force = Lanes::vec(lanes.force, l);
+          st.torque = Lanes::vec(lanes.torque_a, l);
+        };
+        const int n_out = static_cast<int>(out.size());
+        for (int c0 = 0, c1 = 0; c0 < n_out; c0 = c1) {
+          const int a = out[c0].body, group = out[c0].group;
+          c1 = c0 + 1;
+          while (c1 < n_out && out[c1].body == a && out[c1].group == group) ++c1;
+          const WallGroup& w = walls_[group];
+          const Twist tw = w.motion.stationary() ? Twist{} : w.motion.twist_at(time_, w.pose);
+          const Vec3& xa = bodies_.position[a];
+          const Vec3& wa = omega_[a];
+          const int pair = templates_[bodies_.template_index[a]].material * nm + w.material;
+          const PairParameters& pp = pair_params_[pair];
+          const bool ellipsoid = is_ellipsoid(a);
+          sub.clear();
+          for (int c = c0; c < c1; ++c) {
+            WallContactState& st = out[c];
+            SubContact sc;
+            double r = spheres_.radius[st.sphere];
+            sc.overlap = st.overlap;
+            sc.normal = st.force;
+            if (ellipsoid) {
+              // st.point is on the wall surface; the radius is the ellipsoid's Gaussian curvature
+              // radius where its outward normal is -n.
+              sc.point = st.point + 0.5 * st.overlap * sc.normal;
+              r = ellipsoid_gaussian_radius(world_ellipsoid(a), -sc.normal);
+            } else {
+              sc.point = spheres_.position[st.sphere] - (r - 0.5 * st.overlap) * sc.normal;
+            }
+            sc.arm_a = sc.point - xa;
+            sc.dv = bodies_.velocity[a] - tw.velocity_at(sc.point);
+            sc.r_eff = r;
+            sc.m_eff = bodies_.mass[a];
+            st.point = sc.point;
+            sub.push_back(sc);
+          }
+          double i_roll = 0;
+          if constexpr (Kernel::needs_rolling_inertia)
+            i_roll = mean_inertia(bodies_.inv_inertia[a]) + bodies_.mass[a] * sub[0].arm_a.squaredNorm();
+          const auto [sn, st] = Kernel::damping_scales(pp, settings_.contact, sub.size(), [&](std::size_t q) {
+            return std::pair{sub[q].r_eff, sub[q].overlap};
+          });
+          const Vec3 spin_axis_wall = contact::spin_axis(tw.angular);
+          for (int c = c0; c < c1; ++c) {
+            const SubContact& sc = sub[static_cast<std::size_t>(c - c0)];
+            const int l = batch.lane(pair, c, 0, drain);
+            Kernel::put_contact(lanes, l, false, sc.overlap, sc.r_eff, sc.m_eff, sn, st, sc.normal, sc.arm_a,
+                                Vec3::Zero(), sc.dv);
+            Kernel::put_bodies(lanes, l, wa, tw.angular, spin_axis_[a], spin_axis_wall, i_roll);
+            Kernel::put_history(lanes, l, out[c].history);
+          }
+        }
+        batch.flush(drain);
+        // The reactions on the wall groups: partial sums per block of bodies in contact order; the
+        // blocks are fixed, so the totals (after the region) are the same on any thread count.
+        for (const WallContactState& st : out) {
+          WallReaction& r = wall_reaction_parts_[static_cast<std::size_t>(st.body / kWallBodyBlock) * walls_.size() +
+                                                 static_cast<std::size_t>(st.group)];
+          r.force -= st.force;
+          r.torque += (st.point - walls_[st.group].pose.translation).cross(-st.force);
+        }
+        wall_split_.record(me, team, omp_get_wtime() - clock_split, static_cast<int>(k1 - k0));
+        chunk_size[me] = out.size();
+#pragma omp barrier
+#pragma omp single
+        {
+          std::size_t total = 0;
+          for (int u = 0; u < team; ++u) total += chunk_size[u];
+          wcontacts_next_.resize(total);  // the elements are overwritten below, not cleared first
+        }  // implicit barrier: the particle pass's sums are whole too
+        // Each thread copies its own contacts into the joined list, in thread order: when the
+        // master joined them, the other thread's next pushes into its list (lines the master had
+        // read) each waited for the line to come back, and its queries took three times as long
+        // as on a warm list (timed twice in a row).
+        std::size_t offset = 0;
+        for (int u = 0; u < me; ++u) offset += chunk_size[u];
+        std::copy(out.begin(), out.end(), wcontacts_next_.begin() + static_cast<std::ptrdiff_t>(offset));
+        // Onto the bodies' sums, after their particle contacts, in contact order (the order of the
+        // sums is fixed); then, their forces whole, the second half kick while they are in this
+        // core's cache (a region of its own cost a fork and a join a step and a second read of
+        // the bodies).
+        for (const WallContactState& st : out) {
+          bodies_.force[st.body] += st.force;
+          bodies_.torque[st.body] += st.torque;
+        }
+        if (then_kick)
+          for (int i = body_begin; i < body_end; ++i) kick_body(static_cast<std::size_t>(i), 0.5 * dt, true);
+        wall_chunks_[me].swap(out);
+      };
+      wall_pass();
     });
   });
   std::swap(pcontacts_, pcontacts_next_);
   contact_report_current_ = false;
   group_active_start_ = std::move(new_start);
   group_split.rebalance();
-}
-
-// Wall contacts per block of the reactions' partial sums (compute_wall_forces).
-constexpr std::size_t kReactionBlock = 256;
-
-void Simulation::compute_wall_forces() {
-  // Query every candidate and build the new contact list in key order, carrying history.
-  // Threads take contiguous runs of candidates and their lists are joined in thread order (each
-  // thread copying its own, below), so the list is the same whatever the thread count.
-  const std::size_t ncand = wall_candidates_.size();
-  const int nthreads = ncand >= 512 ? std::max(1, omp_get_max_threads()) : 1;
-  if (static_cast<int>(wall_chunks_.size()) < nthreads) wall_chunks_.resize(nthreads);
-  std::vector<std::size_t> chunk_size(static_cast<std::size_t>(nthreads), 0);
-  // Each chunk's last contact's (body, group), for the next chunk's first group start.
-  std::vector<std::array<int, 2>> chunk_last(static_cast<std::size_t>(nthreads), {-1, -1});
-  if (static_cast<int>(wall_chunk_starts_.size()) < nthreads) wall_chunk_starts_.resize(nthreads);
-  maybe_parallel(nthreads > 1, [&] {
-    const int t = omp_get_thread_num(), nt = omp_get_num_threads();
-    // The threads' list headers sit side by side in wall_chunks_ (one cache line): pushing
-    // through them made both cores write that line at every contact, and the queries ran no
-    // faster on two threads than on one. Each thread fills its own local list instead.
-    std::vector<WallContactState> out;
-    out.swap(wall_chunks_[t]);  // keeps the capacity from the last step
-    out.clear();
-    static thread_local std::vector<WallContact> found;  // kept, as `sub` below
-    auto old = wcontacts_.end();
-    bool searched = false;
-    const std::size_t k0 = share_begin(ncand, t, nt), k1 = share_begin(ncand, t + 1, nt);
-    for (std::size_t q = k0; q < k1; ++q) {
-      // The candidates' spheres are every few bodies apart (those near a wall): too far apart
-      // for the hardware's stream prefetch, and a large bed's sphere records have left the
-      // cache since the particle pass read them.
-      if (q + kPrefetchAhead < k1) {
-        const int k_ahead = wall_candidates_[q + kPrefetchAhead][0];
-        __builtin_prefetch(&spheres_.body[k_ahead]);
-        __builtin_prefetch(&spheres_.position[k_ahead]);
-        __builtin_prefetch(&spheres_.radius[k_ahead]);
-      }
-      const auto& cand = wall_candidates_[q];
-      const int k = cand[0], g = cand[1], s = cand[2];
-      if (wall_cand_gap_[q] > body_moved_[spheres_.body[k]] + wall_moved_[g] + kGapRoundOff) continue;
-      const WallGroup& w = walls_[g];
-      const bool world_frame = is_identity(w.pose);
-      found.clear();
-      query_wall(spheres_.body[k], k, w, *w.shapes[s], 0.0, found);
-      if (found.size() > 1)
-        std::sort(found.begin(), found.end(), [](const auto& x, const auto& y) { return x.feature < y.feature; });
-      for (const WallContact& wc : found) {
-        if (!(wc.overlap > 0)) continue;
-        WallContactState st;
-        st.body = spheres_.body[k];
-        st.sphere = k;
-        st.group = g;
-        st.shape = s;
-        st.feature = wc.feature;
-        st.overlap = wc.overlap;
-        st.point = world_frame ? wc.point : w.pose.to_world(wc.point);
-        // Reuse .force as scratch for the world normal until the force is evaluated.
-        st.force = world_frame ? wc.normal : Vec3(w.pose.rotation * wc.normal);
-        // This thread's contacts come in wall_less order: the first is searched for, the rest
-        // found by walking on from there.
-        if (!searched) {
-          old = std::lower_bound(wcontacts_.begin(), wcontacts_.end(), st, wall_less);
-          searched = true;
-        }
-        while (old != wcontacts_.end() && wall_less(*old, st)) ++old;
-        if (old != wcontacts_.end() && !wall_less(st, *old)) st.history = old->history;
-        out.push_back(st);
-      }
-    }
-    // Each thread copies its own contacts into the joined list, in thread order: when the
-    // master joined them, the other thread's next pushes into its list (lines the master had read)
-    // each waited for the line to come back, and its queries took three times as long as on a
-    // warm list (timed twice in a row).
-    chunk_size[t] = out.size();
-    if (!out.empty()) chunk_last[t] = {out.back().body, out.back().group};
-#pragma omp barrier
-#pragma omp single
-    {
-      std::size_t total = 0;
-      for (int u = 0; u < nt; ++u) total += chunk_size[u];
-      wcontacts_next_.resize(total);  // the elements are overwritten below, not cleared first
-    }  // implicit barrier
-    std::size_t offset = 0;
-    for (int u = 0; u < t; ++u) offset += chunk_size[u];
-    std::copy(out.begin(), out.end(), wcontacts_next_.begin() + static_cast<std::ptrdiff_t>(offset));
-    // The starts of the (body, wall group) runs among this thread's own contacts, from its own
-    // list: when the master found them all in the joined list, it read the other thread's
-    // contacts, whose lines that thread then had to take back to write their forces (its half of
-    // the wall law took 2.5 times as long as the master's).
-    std::array<int, 2> prev{-1, -1};
-    for (int u = t - 1; u >= 0 && prev[0] < 0; --u) prev = chunk_last[u];
-    std::vector<int> starts;
-    starts.swap(wall_chunk_starts_[t]);  // keeps the capacity; a local list (see `out` above)
-    starts.clear();
-    for (std::size_t c = 0; c < out.size(); ++c) {
-      const std::array<int, 2> here{out[c].body, out[c].group};
-      if (here != prev) starts.push_back(static_cast<int>(offset + c));
-      prev = here;
-    }
-    wall_chunk_starts_[t].swap(starts);
-    wall_chunks_[t].swap(out);
-  });
   std::swap(wcontacts_, wcontacts_next_);
-  wall_group_start_.clear();
-  for (int t = 0; t < nthreads; ++t)
-    wall_group_start_.insert(wall_group_start_.end(), wall_chunk_starts_[t].begin(), wall_chunk_starts_[t].end());
-  wall_group_start_.push_back(static_cast<int>(wcontacts_.size()));
-
-  const int nm = materials_.size();
-  const double dt = dt_info_.dt;
-  const int ngroups = static_cast<int>(wall_group_start_.size()) - 1;
-  const std::size_t nb = bodies_.size();
-  const int n_blocks = static_cast<int>((wcontacts_.size() + kReactionBlock - 1) / kReactionBlock);
-  std::vector<WallReaction>& reaction_parts = wall_reaction_parts_;
-  reaction_parts.assign(static_cast<std::size_t>(n_blocks) * walls_.size(), WallReaction{});
-  dispatch_laws(settings_.contact, [&](auto kernel) {
-    using Kernel = decltype(kernel);
-    maybe_parallel(ngroups >= 256, [&] {
-      static thread_local std::vector<SubContact> sub;  // kept: no allocation a step
-      using Lanes = contact::ContactLanes;
-      static thread_local Lanes lanes{};  // zeroed: a padding lane holds finite numbers
-      typename Kernel::Batch batch{lanes, pair_params_.data(), settings_.contact.attractive_normal_force, dt};
-      auto drain = [&](int l, int c, int) {
-        WallContactState& st = wcontacts_[c];
-        Kernel::take_history(lanes, l, st.history);
-        st.force = Lanes::vec(lanes.force, l);
-        st.torque = Lanes::vec(lanes.torque_a, l);
-      };
-#pragma omp for schedule(static) nowait  // the same wall groups on the same thread every step (see above)
-      for (int gi = 0; gi < ngroups; ++gi) {
-        if (gi + kPrefetchAhead < ngroups) {  // as in the queries above
-          const WallContactState& ahead = wcontacts_[wall_group_start_[gi + kPrefetchAhead]];
-          __builtin_prefetch(&spheres_.position[ahead.sphere]);
-          __builtin_prefetch(&bodies_.position[ahead.body]);
-          __builtin_prefetch(&bodies_.velocity[ahead.body]);
-          __builtin_prefetch(&omega_[ahead.body]);
-          __builtin_prefetch(&spin_axis_[ahead.body]);
-        }
-        const int c0 = wall_group_start_[gi], c1 = wall_group_start_[gi + 1];
-        const int a = wcontacts_[c0].body;
-        const WallGroup& w = walls_[wcontacts_[c0].group];
-        const Twist tw = w.motion.stationary() ? Twist{} : w.motion.twist_at(time_, w.pose);
-        const Vec3& xa = bodies_.position[a];
-        const Vec3& wa = omega_[a];
-        const int pair = templates_[bodies_.template_index[a]].material * nm + w.material;
-        const PairParameters& pp = pair_params_[pair];
-        const bool ellipsoid = is_ellipsoid(a);
-        sub.clear();
-        for (int c = c0; c < c1; ++c) {
-          WallContactState& st = wcontacts_[c];
-          SubContact s;
-          double r = spheres_.radius[st.sphere];
-          s.overlap = st.overlap;
-          s.normal = st.force;
-          if (ellipsoid) {
-            // st.point is on the wall surface; the radius is the ellipsoid's Gaussian curvature
-            // radius where its outward normal is -n.
-            s.point = st.point + 0.5 * st.overlap * s.normal;
-            r = ellipsoid_gaussian_radius(world_ellipsoid(a), -s.normal);
-          } else {
-            s.point = spheres_.position[st.sphere] - (r - 0.5 * st.overlap) * s.normal;
-          }
-          s.arm_a = s.point - xa;
-          s.dv = bodies_.velocity[a] - tw.velocity_at(s.point);
-          s.r_eff = r;
-          s.m_eff = bodies_.mass[a];
-          st.point = s.point;
-          sub.push_back(s);
-        }
-        double i_roll = 0;
-        if constexpr (Kernel::needs_rolling_inertia)
-          i_roll = mean_inertia(bodies_.inv_inertia[a]) + bodies_.mass[a] * sub[0].arm_a.squaredNorm();
-        const auto [sn, st] = Kernel::damping_scales(pp, settings_.contact, sub.size(), [&](std::size_t q) {
-          return std::pair{sub[q].r_eff, sub[q].overlap};
-        });
-        const Vec3 spin_axis_wall = contact::spin_axis(tw.angular);
-        for (int c = c0; c < c1; ++c) {
-          const SubContact& s = sub[static_cast<std::size_t>(c - c0)];
-          const int l = batch.lane(pair, c, 0, drain);
-          Kernel::put_contact(lanes, l, false, s.overlap, s.r_eff, s.m_eff, sn, st, s.normal, s.arm_a, Vec3::Zero(),
-                              s.dv);
-          Kernel::put_bodies(lanes, l, wa, tw.angular, spin_axis_[a], spin_axis_wall, i_roll);
-          Kernel::put_history(lanes, l, wcontacts_[c].history);
-        }
-      }
-      batch.flush(drain);
-#pragma omp barrier  // every contact's force is known
-      // Onto the bodies' sums (after their particle contacts, in contact order: the order of the
-      // sums is fixed), each thread for its own share of the bodies, the one whose particle sums
-      // it took in the force pass: when the master summed them all, those lines went to its core
-      // and back, ~220 ns a line between this VM's two vCPUs.
-      const int team = omp_get_num_threads(), me = omp_get_thread_num();
-      const int b_begin = static_cast<int>(share_begin(nb, me, team)), b_end = static_cast<int>(share_begin(nb, me + 1, team));
-      auto it = std::lower_bound(wcontacts_.begin(), wcontacts_.end(), b_begin,
-                                 [](const WallContactState& st, int body) { return st.body < body; });
-      for (; it != wcontacts_.end() && it->body < b_end; ++it) {
-        bodies_.force[it->body] += it->force;
-        bodies_.torque[it->body] += it->torque;
-      }
-      // The reactions on the wall groups: each block's partial sums in contact order, taken by
-      // any thread; the blocks are fixed, so the totals below are the same on any thread count.
-      // (Summed by the master alone, this was ~1.5 % of a two-thread step.)
-#pragma omp for schedule(static) nowait
-      for (int blk = 0; blk < n_blocks; ++blk) {
-        WallReaction* part = &reaction_parts[static_cast<std::size_t>(blk) * walls_.size()];
-        const std::size_t c1 = std::min(wcontacts_.size(), static_cast<std::size_t>(blk + 1) * kReactionBlock);
-        for (std::size_t c = static_cast<std::size_t>(blk) * kReactionBlock; c < c1; ++c) {
-          const WallContactState& st = wcontacts_[c];
-          WallReaction& r = part[st.group];
-          r.force -= st.force;
-          r.torque += (st.point - walls_[st.group].pose.translation).cross(-st.force);
-        }
-      }
-    });
-  });
+  wall_split_.rebalance();
+  const std::size_t n_blocks = wall_reaction_parts_.size() / std::max<std::size_t>(1, walls_.size());
   for (std::size_t g = 0; g < walls_.size(); ++g) {
     WallGroup& w = walls_[g];
     w.force.setZero();
     w.torque.setZero();
-    for (int blk = 0; blk < n_blocks; ++blk) {
-      const WallReaction& r = reaction_parts[static_cast<std::size_t>(blk) * walls_.size() + g];
+    for (std::size_t blk = 0; blk < n_blocks; ++blk) {
+      const WallReaction& r = wall_reaction_parts_[blk * walls_.size() + g];
       w.force += r.force;
       w.torque += r.torque;
     }

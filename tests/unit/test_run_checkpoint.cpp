@@ -277,6 +277,53 @@ TEST(RunCheckpoint, WallContactsOutOfOrderAreSortedBackOnRestore) {
   expect_bit_identical(final_state(*a.sim), final_state(*b.sim));
 }
 
+TEST(RunCheckpoint, WallCandidatesOutOfOrderAreSortedBackOnRestore) {
+  // The wall pass walks its candidates in the order of the contacts they give, and on two
+  // threads splits them by body; a state whose candidates come in another order is put back in
+  // that order on restore and continues exactly as the original. The saved candidates (and
+  // their gaps) are reversed in the bytes: the array follows the starts of the wall contacts'
+  // (body, group) runs, which the test finds from wall_contacts().
+  const double duration = 0.2, settled = 0.15;  // the clumps on the floor by then
+  Scenario a = load_scenario_text(runtest::pile_scenario(duration), "pile.yaml");
+  a.sim->run_until(settled);
+  const std::vector<WallContactState>& wc = a.sim->wall_contacts();
+  ASSERT_GE(wc.size(), 3u);
+  std::vector<int> runs;
+  for (std::size_t c = 0; c < wc.size(); ++c)
+    if (c == 0 || wc[c].body != wc[c - 1].body || wc[c].group != wc[c - 1].group) runs.push_back(static_cast<int>(c));
+  runs.push_back(static_cast<int>(wc.size()));
+  ASSERT_GE(runs.size(), 3u);
+  std::string bytes = a.sim->save_state();
+  std::string runs_bytes(8 + 4 * runs.size(), '\0');
+  const std::uint64_t n_runs = runs.size();
+  std::memcpy(&runs_bytes[0], &n_runs, 8);
+  std::memcpy(&runs_bytes[8], runs.data(), 4 * runs.size());
+  const std::size_t at = bytes.find(runs_bytes);
+  ASSERT_NE(at, std::string::npos);
+  ASSERT_EQ(bytes.find(runs_bytes, at + 1), std::string::npos);
+  const std::size_t cand_at = at + runs_bytes.size();
+  std::uint64_t n_cand = 0, n_gap = 0;
+  std::memcpy(&n_cand, &bytes[cand_at], 8);
+  ASSERT_GE(n_cand, wc.size() / 4);  // at least a candidate per sphere on a wall
+  const std::size_t gap_at = cand_at + 8 + 12 * n_cand;
+  std::memcpy(&n_gap, &bytes[gap_at], 8);
+  ASSERT_EQ(n_gap, n_cand);
+  auto reverse_records = [&](std::size_t first, std::size_t size) {
+    for (std::size_t i = 0, j = n_cand - 1; i < j; ++i, --j)
+      std::swap_ranges(bytes.begin() + static_cast<std::ptrdiff_t>(first + i * size),
+                       bytes.begin() + static_cast<std::ptrdiff_t>(first + (i + 1) * size),
+                       bytes.begin() + static_cast<std::ptrdiff_t>(first + j * size));
+  };
+  reverse_records(cand_at + 8, 12);
+  reverse_records(gap_at + 8, 8);
+  Scenario b = load_scenario_text(runtest::pile_scenario(duration), "pile.yaml");
+  b.sim->restore_state(bytes);
+  EXPECT_EQ(b.sim->save_state(), a.sim->save_state());  // the candidates back in their order
+  a.sim->run_until(duration);
+  b.sim->run_until(duration);
+  expect_bit_identical(final_state(*a.sim), final_state(*b.sim));
+}
+
 TEST(RunCheckpoint, SaveStateIntoAReusedBufferGivesTheSameBytesInPlace) {
   // What the runner does at every passed blow-up check: the buffer of the last good state is
   // overwritten, not reallocated, and holds exactly what save_state() returns.

@@ -86,8 +86,9 @@ TEST(Determinism, ClumpPileIsBitIdenticalOnOneAndTwoThreads) {
 // With `multi_contact: restitution` a (body, wall group) pair's contacts are evaluated as one
 // group (their damping rescaled together), so the groups must be the same on any thread count.
 // 401 rods of three equal spheres lie on a floor, each touching it with all three: the wall
-// queries run in parallel (1203 floor candidates, over 512) and each thread finds the group
-// starts among its own contacts; the threads' even shares of the candidates split a rod's run.
+// pass runs in parallel (1203 floor candidates, over 512), each thread evaluating the groups
+// of its own run of candidates, which must begin at a body (a block of 64 bodies), never inside
+// a rod's run.
 TEST(Determinism, WallContactGroupsAreTheSameOnOneAndTwoThreads) {
   auto run = [](int threads) {
     SimulationSettings s;
@@ -135,7 +136,8 @@ TEST(Determinism, LargeSpherePileIsBitIdenticalOnOneAndTwoThreads) {
 
 // Two layers of 32 x 32 single spheres settling on a 0.2 m floor, the lower one touching it:
 // about a thousand floor contacts, so the wall pass runs in parallel and its reactions are summed
-// in several blocks (256 contacts each); the floor's reaction must come out with the same bits.
+// in several blocks (64 bodies each, some on each thread); the floor's reaction must come out with
+// the same bits.
 TEST(Determinism, FloorReactionOfManyContactsIsBitIdenticalOnOneAndTwoThreads) {
   auto run = [](int threads) {
     SimulationSettings s;
