@@ -1400,7 +1400,7 @@ void Simulation::compute_forces(bool then_kick) {
           if (!was_active && (front.gap > moved || (xa - xb).squaredNorm() >= front.reach2)) continue;
           const int c0 = static_cast<int>(front.first_candidate);
           const std::size_t first_found = n_found;
-          auto accept = [&](int ka, int kb, const TouchingGeometry& tg) [[gnu::always_inline]] {
+          auto accept = [&](int ka, int kb, const TouchingGeometry& tg) __attribute__((always_inline)) {
             if (n_found == found.size()) ensure_room(n_found + n_found / 4 + 64);
             found_at[n_found] = {g, ka, kb};
             found[n_found] = tg;
@@ -1411,7 +1411,7 @@ void Simulation::compute_forces(bool then_kick) {
           } else if (front.spheres) {
             // Only the test here; the closed form (a root and three divisions) is left to the law's
             // lanes, where it takes vector instructions (contact_geometry in contact_lanes.hpp).
-            auto sphere_pair = [&](int ka, int kb) [[gnu::always_inline]] {
+            auto sphere_pair = [&](int ka, int kb) __attribute__((always_inline)) {
               const Vec3& pb = sphere_pos[kb];
               const Vec3 d = sphere_pos[ka] - pb;
               const double dist2 = d.squaredNorm(), reach = sphere_rad[ka] + sphere_rad[kb];
