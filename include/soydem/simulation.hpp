@@ -274,6 +274,7 @@ class Simulation {
   void spatial_sort();
   void update_walls();
   void compute_forces(bool then_kick);  // then_kick: the step's second half kick too
+  bool forces_in_parallel(bool then_kick) const;  // compute_forces shares its work between threads
   int wall_body_begin(int t, int team) const;  // thread t's first body in the wall pass (t = team: all)
   std::size_t wall_candidate_begin(int body) const;  // the first wall candidate of this body or a later one
   void kick_body(std::size_t i, double half_dt, bool rotation_current);  // rotation_current: body_rotation_ is this step's

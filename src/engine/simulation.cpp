@@ -482,7 +482,11 @@ void Simulation::advance_bodies(double dt) {
   // The ranges of batches (this pass's and, in bodies, the second half kick's) follow the
   // threads' speeds in this pass.
   body_split_.prepare(omp_get_max_threads());
-  split_ranges(body_split_, n_batches, kParallelMin / kLanes, [&](std::size_t b0, std::size_t b1, int me, int team) {
+  // Shared whenever the force pass is: each thread then reads in that pass the sphere positions it
+  // wrote here, in its own core's cache (written by the master alone, 1000 clumps ran no faster on
+  // two threads than on one, the second thread's groups each waiting for lines from the other core).
+  const std::size_t min_batches = forces_in_parallel(true) ? 2 : kParallelMin / kLanes;
+  split_ranges(body_split_, n_batches, min_batches, [&](std::size_t b0, std::size_t b1, int me, int team) {
     const double clock = omp_get_wtime();
     const std::size_t i0 = b0 * kLanes, i1 = std::min(n, b1 * kLanes);
     // A few batches at a time: a step that reads what the one before has just stored (the
@@ -1255,6 +1259,10 @@ struct TouchingAt {
   int group, sphere_a, sphere_b;
 };
 
+bool Simulation::forces_in_parallel(bool then_kick) const {
+  return groups_.size() >= 256 || wall_candidates_.size() >= 512 || (then_kick && bodies_.size() >= kParallelMin);
+}
+
 int Simulation::wall_body_begin(int t, int team) const {
   const int nb = static_cast<int>(bodies_.size());
   if (t <= 0) return 0;
@@ -1305,14 +1313,13 @@ void Simulation::compute_forces(bool then_kick) {
   // Wall contacts: every candidate is queried and the new list built in key order, carrying
   // history. Threads take contiguous runs of candidates and their lists are joined in thread
   // order (each thread copying its own), so the list is the same whatever the thread count.
-  const std::size_t ncand = wall_candidates_.size();
   const int nthreads = std::max(1, omp_get_max_threads());
   if (static_cast<int>(wall_chunks_.size()) < nthreads) wall_chunks_.resize(nthreads);
   std::vector<std::size_t> chunk_size(static_cast<std::size_t>(nthreads), 0);
   wall_split_.prepare(nthreads);
   wall_reaction_parts_.assign((nb + kWallBodyBlock - 1) / kWallBodyBlock * walls_.size(), WallReaction{});
   const int nm = materials_.size();
-  const bool worth_it = ngroups >= 256 || ncand >= 512 || (then_kick && nb >= kParallelMin);
+  const bool worth_it = forces_in_parallel(then_kick);
   dispatch_laws(settings_.contact, [&](auto kernel) {
     using Kernel = decltype(kernel);
     maybe_parallel(worth_it, [&] {
