@@ -134,6 +134,9 @@ class Simulation {
   std::size_t touching_contact_count() const;
   // Sub-sphere pairs within reach (radii + skin) found by the last neighbour build.
   std::size_t candidate_pair_count() const { return cand_key_.size(); }
+  // Whether the bed is large enough for a step to be shared between threads (when more than one
+  // may run); below that the engine runs it on one, which is faster there (bench/RESULTS.md).
+  bool shares_steps_between_threads() const { return forces_in_parallel(true); }
 
   // Slot of the body with persistent id `id` (bodies move between slots when sorted);
   // throws Error when no such body exists (removed, or never added).

@@ -1259,8 +1259,15 @@ struct TouchingAt {
   int group, sphere_a, sphere_b;
 };
 
+// Below these sizes two threads ran a step slower than one on this kind of machine (bench/RESULTS.md,
+// 2026-12-23: 250 clumps 0.83x, 500 clumps 1.13-1.2x, 1000 clumps 1.5x): a region, its barriers and
+// the lines that go from one core to the other cost some 40 us a step, whatever the bed.
+constexpr std::size_t kParallelGroups = 1536;          // body pairs near each other (~400 clumps)
+constexpr std::size_t kParallelWallCandidates = 2048;  // (sphere, wall shape) pairs near each other
+
 bool Simulation::forces_in_parallel(bool then_kick) const {
-  return groups_.size() >= 256 || wall_candidates_.size() >= 512 || (then_kick && bodies_.size() >= kParallelMin);
+  return groups_.size() >= kParallelGroups || wall_candidates_.size() >= kParallelWallCandidates ||
+         (then_kick && bodies_.size() >= kParallelMin);
 }
 
 int Simulation::wall_body_begin(int t, int team) const {

@@ -1,9 +1,9 @@
 // Determinism (a few hundred to a couple of thousand steps each, to stay fast): the same pile run twice gives bit-identical states (bodies and the walls' reactions), and so does running it
 // on 1 and on 2 threads. The engine's parallel loops write per item (contact, body) and
 // sums are gathered per body in a fixed contact order, so no result depends on the thread
-// schedule. The parallel paths only switch on above some sizes (kParallelMin = 2048 bodies
-// or spheres for the per-item loops, 256 body pairs for the force loops), so one case has
-// 200 Yan-13B clumps (2600 spheres) and one 2100 single spheres.
+// schedule. The parallel paths only switch on above some sizes (1536 body pairs near each other,
+// 2048 wall candidates or 2048 bodies; `shares_steps_between_threads()`, checked in each case),
+// so one case has 2100 Yan-13B clumps and one 2100 single spheres.
 #include "soydem/shapes.hpp"
 #include "support/lively_pile.hpp"
 
@@ -23,6 +23,7 @@ struct State {
   std::vector<Vec3> position, velocity, angular_momentum;
   std::vector<Quat> orientation;
   std::size_t touching = 0, particle_touching = 0, wall_touching = 0;
+  bool shared = false;  // the steps were shared between the threads (when there were two)
   std::vector<Vec3> wall_force, wall_torque;  // the reactions on the wall groups
 };
 
@@ -44,6 +45,7 @@ State run_pile(int n_spheres, int n_clumps, int threads, int steps) {
     st.orientation.push_back(sim.bodies().orientation[k]);
   }
   st.touching = sim.touching_contact_count();
+  st.shared = sim.shares_steps_between_threads();
   st.particle_touching = sim.particle_contacts().size();
   st.wall_touching = sim.wall_contacts().size();
   for (const WallGroup& w : sim.wall_groups()) {
@@ -76,8 +78,9 @@ TEST(Determinism, SamePileTwiceIsBitIdentical) {
 }
 
 TEST(Determinism, ClumpPileIsBitIdenticalOnOneAndTwoThreads) {
-  const State a = run_pile(0, 200, 1, 800);
-  const State b = run_pile(0, 200, 2, 800);
+  const State a = run_pile(0, 2100, 1, 800);
+  const State b = run_pile(0, 2100, 2, 800);
+  EXPECT_TRUE(b.shared);
   EXPECT_GT(a.particle_touching, 10u);
   EXPECT_EQ(a.touching, b.touching);
   EXPECT_EQ(differences(a, b), 0);
@@ -85,11 +88,12 @@ TEST(Determinism, ClumpPileIsBitIdenticalOnOneAndTwoThreads) {
 
 // With `multi_contact: restitution` a (body, wall group) pair's contacts are evaluated as one
 // group (their damping rescaled together), so the groups must be the same on any thread count.
-// 401 rods of three equal spheres lie on a floor, each touching it with all three: the wall
-// pass runs in parallel (1203 floor candidates, over 512), each thread evaluating the groups
+// 728 rods of three equal spheres lie on a floor, each touching it with all three: the wall
+// pass runs in parallel (2184 floor candidates, over 2048), each thread evaluating the groups
 // of its own run of candidates, which must begin at a body (a block of 64 bodies), never inside
 // a rod's run.
 TEST(Determinism, WallContactGroupsAreTheSameOnOneAndTwoThreads) {
+  constexpr int kRods = 28 * 26;
   auto run = [](int threads) {
     SimulationSettings s;
     s.threads = threads;
@@ -104,22 +108,23 @@ TEST(Determinism, WallContactGroupsAreTheSameOnOneAndTwoThreads) {
     rod.label = "rod of three";
     for (int k = -1; k <= 1; ++k) rod.spheres.push_back({Vec3(0.003 * k, 0, 0), 0.002});
     const int t = sim.add_template(make_body_template(rod, 1213, grain));
-    add_plane_box(sim, wall, 0.2, false);
+    add_plane_box(sim, wall, 0.3, false);
     const Quat flat = sim.templates()[t].shape_to_principal.inverse();  // the rod's axis along x
     std::mt19937_64 rng(11);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
-    for (int i = 0; i < 401; ++i) {
-      const Vec3 x(0.02 + 0.0095 * (i % 16), 0.02 + 0.0055 * (i / 16), 0.002 - 2e-6);
+    for (int i = 0; i < kRods; ++i) {
+      const Vec3 x(0.02 + 0.0095 * (i % 28), 0.02 + 0.0055 * (i / 28), 0.002 - 2e-6);
       sim.add_body(t, x, flat, 0.002 * Vec3(u(rng), u(rng), 0.0));
     }
     for (int i = 0; i < 200; ++i) sim.step();
+    EXPECT_TRUE(sim.shares_steps_between_threads());
     std::size_t runs_of_three = 0;
     const auto& wc = sim.wall_contacts();
     for (std::size_t c = 2; c < wc.size(); ++c)
       runs_of_three += wc[c].body == wc[c - 2].body && wc[c].group == wc[c - 2].group;
-    EXPECT_GT(runs_of_three, 300u);
+    EXPECT_GT(runs_of_three, 550u);
     std::vector<Vec3> v;
-    for (std::int64_t id = 0; id < 401; ++id) v.push_back(sim.bodies().velocity[sim.slot_of(id)]);
+    for (std::int64_t id = 0; id < kRods; ++id) v.push_back(sim.bodies().velocity[sim.slot_of(id)]);
     return std::make_pair(v, sim.wall_groups()[0].force);
   };
   const auto a = run(1), b = run(2);
@@ -130,6 +135,7 @@ TEST(Determinism, WallContactGroupsAreTheSameOnOneAndTwoThreads) {
 TEST(Determinism, LargeSpherePileIsBitIdenticalOnOneAndTwoThreads) {
   const State a = run_pile(2100, 0, 1, 400);
   const State b = run_pile(2100, 0, 2, 400);
+  EXPECT_TRUE(b.shared);
   EXPECT_GT(a.particle_touching, 100u);
   EXPECT_EQ(differences(a, b), 0);
 }
@@ -157,6 +163,7 @@ TEST(Determinism, FloorReactionOfManyContactsIsBitIdenticalOnOneAndTwoThreads) {
         sim.add_body(ball, x, Quat::Identity(), 0.005 * Vec3(u(rng), u(rng), u(rng)));
       }
     for (int i = 0; i < 300; ++i) sim.step();
+    EXPECT_TRUE(sim.shares_steps_between_threads());
     std::size_t floor_contacts = 0;
     for (const WallContactState& c : sim.wall_contacts()) floor_contacts += c.point.z() < 1e-3;
     EXPECT_GT(floor_contacts, 600u);
