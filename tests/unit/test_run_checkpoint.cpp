@@ -324,6 +324,63 @@ TEST(RunCheckpoint, WallCandidatesOutOfOrderAreSortedBackOnRestore) {
   expect_bit_identical(final_state(*a.sim), final_state(*b.sim));
 }
 
+TEST(RunCheckpoint, ParticleCandidatesOutOfGapOrderAreSortedBackOnRestore) {
+  // The force pass reads a body pair's candidates nearest first and stops at the first one
+  // farther than the bodies have moved; a state whose candidates come in another order inside
+  // a pair (key order, as an older writer left them) is put back in gap order on restore and
+  // continues exactly as the original. Each pair's candidates are reversed in the saved bytes:
+  // the five arrays (key, sphere a, sphere b, warm starts, gap) are found by their counts.
+  const double duration = 0.2, settled = 0.15;  // the clumps on the floor, in a heap, by then
+  Scenario a = load_scenario_text(runtest::pile_scenario(duration), "pile.yaml");
+  a.sim->run_until(settled);
+  const std::uint64_t n = a.sim->candidate_pair_count();
+  ASSERT_GT(n, 20u);
+  std::string bytes = a.sim->save_state();
+  auto count_at = [&](std::size_t at) {
+    std::uint64_t v = ~std::uint64_t{0};
+    if (at + 8 <= bytes.size()) std::memcpy(&v, &bytes[at], 8);
+    return v;
+  };
+  std::size_t key_at = std::string::npos;
+  for (std::size_t at = 0; at + 8 <= bytes.size(); ++at) {
+    const std::size_t a_at = at + 8 + 8 * n, b_at = a_at + 8 + 4 * n, warm_at = b_at + 8 + 4 * n;
+    if (count_at(at) == n && count_at(a_at) == n && count_at(b_at) == n && count_at(warm_at) == 0 &&
+        count_at(warm_at + 8) == n) {
+      ASSERT_EQ(key_at, std::string::npos) << "two places look like the candidate arrays";
+      key_at = at;
+    }
+  }
+  ASSERT_NE(key_at, std::string::npos) << "no candidate arrays (of clumps: no warm starts) in the saved state";
+  const std::size_t a_at = key_at + 8 + 8 * n, b_at = a_at + 8 + 4 * n, gap_at = b_at + 8 + 4 * n + 8;
+  std::vector<std::uint64_t> key(n);
+  std::vector<double> gap(n);
+  std::memcpy(key.data(), &bytes[key_at + 8], 8 * n);
+  std::memcpy(gap.data(), &bytes[gap_at + 8], 8 * n);
+  auto swap_records = [&](std::size_t first, std::size_t size, std::size_t i, std::size_t j) {
+    std::swap_ranges(bytes.begin() + static_cast<std::ptrdiff_t>(first + i * size),
+                     bytes.begin() + static_cast<std::ptrdiff_t>(first + (i + 1) * size),
+                     bytes.begin() + static_cast<std::ptrdiff_t>(first + j * size));
+  };
+  std::size_t reversed = 0;
+  for (std::size_t c0 = 0, c1 = 0; c0 < n; c0 = c1) {
+    for (c1 = c0 + 1; c1 < n && (key[c1] >> 16) == (key[c0] >> 16); ++c1) ASSERT_LE(gap[c1 - 1], gap[c1]);
+    for (std::size_t i = c0, j = c1 - 1; i < j; ++i, --j) {
+      reversed += gap[i] != gap[j];
+      swap_records(key_at + 8, 8, i, j);
+      swap_records(a_at + 8, 4, i, j);
+      swap_records(b_at + 8, 4, i, j);
+      swap_records(gap_at + 8, 8, i, j);
+    }
+  }
+  ASSERT_GE(reversed, 5u);  // the order changed for several pairs
+  Scenario b = load_scenario_text(runtest::pile_scenario(duration), "pile.yaml");
+  b.sim->restore_state(bytes);
+  EXPECT_TRUE(b.sim->save_state() == a.sim->save_state()) << "the candidates are not back in gap order";
+  a.sim->run_until(duration);
+  b.sim->run_until(duration);
+  expect_bit_identical(final_state(*a.sim), final_state(*b.sim));
+}
+
 TEST(RunCheckpoint, SaveStateIntoAReusedBufferGivesTheSameBytesInPlace) {
   // What the runner does at every passed blow-up check: the buffer of the last good state is
   // overwritten, not reallocated, and holds exactly what save_state() returns.
