@@ -1105,8 +1105,10 @@ struct ForceKernel {
     int n = 0;
     int target[kLanes] = {}, tag[kLanes] = {};
 
+    // Inline: the drain is the caller's inner loop (out of line, a change to the caller's code
+    // made the whole particle pass 5 % slower).
     template <class Drain>
-    void flush(Drain&& drain) {
+    __attribute__((always_inline)) void flush(Drain&& drain) {
       if (n == 0) return;
       // Padding lanes: a pair of this table (one left by another simulation might not be).
       for (int l = n; l < kLanes; ++l) c.pair[l] = c.pair[0];
@@ -1331,7 +1333,9 @@ void Simulation::compute_forces(bool then_kick) {
     using Kernel = decltype(kernel);
     maybe_parallel(worth_it, [&] {
       const int team = omp_get_num_threads(), me = omp_get_thread_num();
-      double clock_split = 0;  // from the particle pass's last barrier (wall_split_)
+      // The force pass's ranges of groups (one contiguous range per thread, so that each can lay
+      // out its own part of the list); the wall pass uses them for the straddling bodies' sums.
+      auto range_begin = [&](int t) { return group_split.begin(ngroups, t, team); };
       // The two passes as functions of their own (as the regions' bodies were before they
       // shared one): inlined into one, the geometry's sphere-pair test went out of line.
       auto particle_pass = [&]() __attribute__((noinline)) {
@@ -1369,8 +1373,6 @@ void Simulation::compute_forces(bool then_kick) {
         // bodies, which are sorted spatially) at every step, and their data stays in its core's
         // cache. With dynamic chunks half of the group and contact records moved between the cores
         // every step, and two threads ran no faster than one here (bench/RESULTS.md, 2026-12-14).
-        // One contiguous range per thread, so that each can lay out its own part of the list.
-        auto range_begin = [&](int t) { return group_split.begin(ngroups, t, team); };
         const int g_begin = range_begin(me), g_end = range_begin(me + 1);
         const double clock_geometry = omp_get_wtime();
         // The highest body b of the groups up to the prefetch's: the groups come in order of body
@@ -1581,51 +1583,16 @@ void Simulation::compute_forces(bool then_kick) {
         batch.flush(drain);
         busy += omp_get_wtime() - clock_law;
         group_split.record(me, team, busy, g_end - g_begin);
-        if (team > 1) {
-          // The ranges' bounds once: a division per body and bound (share_begin) made this loop the
-          // second thread's longest wait at the step's end. Kept per thread like the buffers above
-          // (no allocation a step).
-          static thread_local std::vector<int> range_at;
-          range_at.resize(static_cast<std::size_t>(team) + 1);
-          for (int t = 0; t <= team; ++t) range_at[static_cast<std::size_t>(t)] = range_begin(t);
-#pragma omp barrier
-          clock_split = omp_get_wtime();
-          // Bodies with groups on two threads' ranges (near a boundary), in the same order.
-          for (std::size_t i = b_begin; i < b_end; ++i) {
-            const GroupSpan& span = body_group_span_[i];
-            if (span.first < 0) continue;
-            std::size_t t = 0;
-            while (range_at[t + 1] <= span.first) ++t;
-            if (span.last < range_at[t + 1]) continue;  // summed above
-            Vec3 f = bodies_.mass[i] * gravity, torque = Vec3::Zero();
-            for (int q = body_group_start_[i]; q < body_group_start_[i + 1]; ++q) {
-              const int e = body_group_list_[q];
-              const int grp = e >> 1;
-              const int slot = new_start[grp];
-              if (new_start[grp + 1] == slot) continue;  // nothing touches
-              const GroupTotals& tot = group_totals_[slot];
-              if ((e & 1) == 0) {
-                f += tot.force;
-                torque += tot.torque_a;
-              } else {
-                f -= tot.force;
-                torque += tot.torque_b;
-              }
-            }
-            bodies_.force[i] = f;
-            bodies_.torque[i] = torque;
-          }
-        }
       };
       particle_pass();
       // Wall contacts. Each thread queries its own run of candidates, evaluates their laws on
       // its own list and sums them onto its own bodies: the runs begin at a block of
       // kWallBodyBlock bodies, so that a body's contacts (and a block's, for the reactions) are
       // all one thread's. The queries need only the sphere positions and the walls: no barrier
-      // before them. The runs follow the threads' speeds from the particle pass's last barrier on,
-      // so that they also even out the particle pass's last loop.
+      // before them (one thread's queries begin while the other's laws go on). The runs follow
+      // the threads' speeds in the queries and laws.
       auto wall_pass = [&]() __attribute__((noinline)) {
-        if (team == 1) clock_split = omp_get_wtime();
+        const double clock_split = omp_get_wtime();
         const int body_begin = wall_body_begin(me, team), body_end = wall_body_begin(me + 1, team);
         const std::size_t k0 = wall_candidate_begin(body_begin), k1 = wall_candidate_begin(body_end);
         // The threads' list headers sit side by side in wall_chunks_ (one cache line): pushing
@@ -1757,7 +1724,42 @@ void Simulation::compute_forces(bool then_kick) {
           std::size_t total = 0;
           for (int u = 0; u < team; ++u) total += chunk_size[u];
           wcontacts_next_.resize(total);  // the elements are overwritten below, not cleared first
-        }  // implicit barrier: the particle pass's sums are whole too
+        }  // implicit barrier: the particle pass's group totals are all written too
+        // Bodies with groups on two threads' ranges (near a boundary) get their sums here, from
+        // the other thread's group totals too, before their wall contacts: the particle pass
+        // needs no barrier after its laws, and the wall queries begin while the other thread's
+        // laws go on.
+        if (team > 1) {
+          // The ranges' bounds once: a division per body and bound (share_begin) made this loop the
+          // second thread's longest wait at the step's end. Kept per thread (no allocation a step).
+          static thread_local std::vector<int> range_at;
+          range_at.resize(static_cast<std::size_t>(team) + 1);
+          for (int t = 0; t <= team; ++t) range_at[static_cast<std::size_t>(t)] = range_begin(t);
+          for (int i = body_begin; i < body_end; ++i) {
+            const GroupSpan& span = body_group_span_[i];
+            if (span.first < 0) continue;
+            std::size_t t = 0;
+            while (range_at[t + 1] <= span.first) ++t;
+            if (span.last < range_at[t + 1]) continue;  // summed in the law pass
+            Vec3 f = bodies_.mass[i] * gravity, torque = Vec3::Zero();
+            for (int q = body_group_start_[i]; q < body_group_start_[i + 1]; ++q) {
+              const int e = body_group_list_[q];
+              const int grp = e >> 1;
+              const int slot = new_start[grp];
+              if (new_start[grp + 1] == slot) continue;  // nothing touches
+              const GroupTotals& tot = group_totals_[slot];
+              if ((e & 1) == 0) {
+                f += tot.force;
+                torque += tot.torque_a;
+              } else {
+                f -= tot.force;
+                torque += tot.torque_b;
+              }
+            }
+            bodies_.force[i] = f;
+            bodies_.torque[i] = torque;
+          }
+        }
         // Each thread copies its own contacts into the joined list, in thread order: when the
         // master joined them, the other thread's next pushes into its list (lines the master had
         // read) each waited for the line to come back, and its queries took three times as long
