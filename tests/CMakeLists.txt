@@ -13,7 +13,7 @@ function(soydem_add_tests dir label)
     target_compile_definitions(${dir}_${name} PRIVATE
       SOYDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SOYDEM_BINARY="$<TARGET_FILE:soydem>")
     add_dependencies(${dir}_${name} soydem)
-    # A long validation runs a full-scale rig (tens of minutes): no default time limit for it.
+    # A long validation runs a full-scale rig (minutes to tens of minutes): two hours allowed.
     if(label STREQUAL "long")
       gtest_discover_tests(${dir}_${name} PROPERTIES LABELS ${label} TIMEOUT 7200 DISCOVERY_TIMEOUT 60)
     else()
