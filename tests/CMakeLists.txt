@@ -13,9 +13,11 @@ function(soydem_add_tests dir label)
     target_compile_definitions(${dir}_${name} PRIVATE
       SOYDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}" SOYDEM_BINARY="$<TARGET_FILE:soydem>")
     add_dependencies(${dir}_${name} soydem)
-    # A long validation runs a full-scale rig (minutes to tens of minutes): two hours allowed.
+    # A long validation runs a full-scale rig on all cores (minutes to tens of minutes): two hours
+    # allowed, and one at a time even under ctest -j (two OpenMP runs sharing two cores each ran
+    # many times slower than alone).
     if(label STREQUAL "long")
-      gtest_discover_tests(${dir}_${name} PROPERTIES LABELS ${label} TIMEOUT 7200 DISCOVERY_TIMEOUT 60)
+      gtest_discover_tests(${dir}_${name} PROPERTIES LABELS ${label} TIMEOUT 7200 RUN_SERIAL TRUE DISCOVERY_TIMEOUT 60)
     else()
       gtest_discover_tests(${dir}_${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
     endif()
