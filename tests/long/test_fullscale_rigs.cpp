@@ -2,11 +2,13 @@
 // 4000 seeds in the piling box, 1000 on the screening deck), against the full-scale runs
 // recorded in docs/rig-piling.md and docs/rig-screening.md. A run is chaotic: an engine change
 // that only reorders round-off moves its results within the spread of a run, which at full
-// scale has not been measured; the bands below are some three times the differences between
-// the recorded runs of the same set-up (piling, Hertz-Mindlin against linear spring and against
-// an engine two weeks older: 0.1-0.5 deg of mean angle; screening, the two laws: 0.3 points of
-// passing). What they catch: a change of the physics (friction, rolling friction, damping, the
-// walls, the deck's holes, the removal of drained seeds), not a change of a degree.
+// scale has not been measured. The recorded runs of one set-up differ by 0.1-0.5 deg of mean
+// angle (piling: an engine two weeks older, the linear law) and 0.3 points of passing
+// (screening, the two laws); single quick-scale runs spread more (slopes' difference: sd 5.3 deg;
+// the large-aperture screening 86.7-96.7 % over four seeds), so the bands are wider than the
+// recorded differences: 3 deg of mean angle, 10 points of passing. What they catch: a change of
+// the physics (friction, rolling friction, damping, the walls, the deck's holes, the removal of
+// drained seeds), not a change of a degree.
 //
 // Long: 8 min (piling) and 5 min (screening) on two threads here; `ctest -L long`.
 #include "soydem/rigs.hpp"
