@@ -336,6 +336,7 @@ void Simulation::restore_state(std::string_view bytes) {
   s.next_id_ = next_id;
   s.prepared_ = prepared;
   s.need_rebuild_ = need_rebuild;
+  s.body_rotation_.clear();  // the matrices are the old run's: the next step computes its displacements exactly
   s.bodies_ = std::move(b);
   s.spheres_ = std::move(sp);
   s.pcontacts_.resize(pc.size());

@@ -136,6 +136,10 @@ bool candidate_order(const Candidate& x, const Candidate& y) {
 
 // Round-off allowance when a gap is compared with displacements [m] (positions are ~1e-1 m).
 constexpr double kGapRoundOff = 1e-12;
+// A step's share of the displacement bounds' round-off [m] (far above the ~1e-17 m of a position's).
+constexpr double kMovedRoundOff = 1e-15;
+// Steps from one exact computation of the bodies' displacements to the next (advance_bodies).
+constexpr int kExactMovedEvery = 16;
 
 // The nearest float not above x (float(x) rounds to nearest).
 float float_at_most(double x) {
@@ -438,11 +442,22 @@ void Simulation::drift_batch(std::size_t batch, double dt) {
 void Simulation::advance_bodies(double dt) {
   const std::size_t n = bodies_.size();
   const bool move = dt > 0;
-  body_rotation_.resize(n);
   // Each body's largest sphere displacement since the neighbour build comes with the new
   // positions, while they are in registers (update_motion_bounds uses it; a rebuild resets it).
   const bool track = ref_sphere_pos_.size() == spheres_.size();
+  // Each sphere's exact displacement since the build takes the sphere positions of the build,
+  // 24 bytes a sphere read every step (the whole bench bed's step ran 8 % faster without it).
+  // In between, a body's bound grows by how far its spheres can have gone this step,
+  // |v| dt + |R - R_old| r (from the body alone); every kExactMovedEvery steps it is computed
+  // exactly again. A looser bound only sends more pairs to the exact test, and the rebuild's
+  // test asks for the exact figures when the bound says rebuild (update_motion_bounds): the
+  // same contacts and the same rebuilds, so the same bits.
+  const bool exact = !move || !track || need_rebuild_ || body_moved_.size() != n || body_rotation_.size() != n ||
+                     steps_since_exact_moved_ + 1 >= kExactMovedEvery;
+  steps_since_exact_moved_ = exact ? 0 : steps_since_exact_moved_ + 1;
+  body_moved_exact_ = exact;
   body_moved_.resize(n);
+  body_rotation_.resize(n);
   // The angular velocities for the force passes too, while the rotation is in registers
   // (a pass of its own re-read the matrices and momenta of every body).
   omega_.resize(n);
@@ -454,12 +469,24 @@ void Simulation::advance_bodies(double dt) {
     Vec3* position = spheres_.position.data();
     const Vec3* ref = track ? ref_sphere_pos_.data() : nullptr;
     const Mat3 r = bodies_.orientation[i].toRotationMatrix();
+    if (!exact) {
+      // The Frobenius norm of R - R_old bounds its spectral norm (how far it moves a unit
+      // offset); the reach bounds every sphere's offset. Close to the exact figure for a body
+      // moving straight (a falling one), so the exact one is seldom asked for early.
+      const double turn = (r - body_rotation_[i]).norm();
+      const double reach = templates_[bodies_.template_index[i]].bounding_radius;
+      body_moved_[i] += dt * bodies_.velocity[i].norm() * (1 + 1e-12) + turn * reach + kMovedRoundOff;
+    }
     body_rotation_[i] = r;
     const Vec3 omega = r * bodies_.inv_inertia[i].cwiseProduct(bodies_.angular_momentum_body[i]);
     omega_[i] = omega;
     const Vec3 x = bodies_.position[i];
     double d2 = 0;
     const int k0 = bodies_.first_sphere[i], k1 = bodies_.first_sphere[i + 1];
+    if (!exact) {
+      for (int k = k0; k < k1; ++k) position[k] = x + r * offset[k];
+      return;
+    }
     for (int k = k0; k < k1; ++k) {
       const Vec3 p = x + r * offset[k];
       position[k] = p;
@@ -504,7 +531,7 @@ void Simulation::advance_bodies(double dt) {
     double max_moved = 0;
     for (std::size_t i = i0; i < i1; ++i) {
       spin_axis_[i] = contact::spin_axis(omega_[i]);
-      body_moved_[i] = std::sqrt(body_moved_[i]);
+      if (exact) body_moved_[i] = std::sqrt(body_moved_[i]);
       max_moved = std::max(max_moved, body_moved_[i]);
     }
     body_split_.record(me, team, omp_get_wtime() - clock, static_cast<int>(b1 - b0));
@@ -541,7 +568,7 @@ void Simulation::run_until(double t_end) {
 bool Simulation::update_motion_bounds() {
   const std::size_t ns = spheres_.size(), nb = bodies_.size();
   if (ref_sphere_pos_.size() != ns || body_moved_.size() != nb) return true;
-  const double max_sphere = max_body_moved_;  // this step's, from advance_bodies
+  double max_sphere = max_body_moved_;  // this step's, from advance_bodies
   // Walls: how far any point of a moving group may have travelled since the rebuild.
   double max_wall = 0;
   wall_moved_.assign(walls_.size(), 0.0);
@@ -558,7 +585,23 @@ bool Simulation::update_motion_bounds() {
     wall_moved_[g] = (w.pose.translation - p0.translation).norm() + angle * std::min(reach, 1e6);
     max_wall = std::max(max_wall, wall_moved_[g]);
   }
-  return max_sphere > 0.5 * skin_ || max_sphere + max_wall > skin_;
+  // True when spheres that have moved m use the skin up (monotone in m, also in round-off).
+  auto used_up = [&](double m) { return m > 0.5 * skin_ || m + max_wall > skin_; };
+  if (!used_up(max_sphere) || body_moved_exact_) return used_up(max_sphere);
+  // The bounds say rebuild: the exact displacements decide, as every step did before the bounds.
+  // Only the bodies whose bound uses the skin up need theirs: the others' exact figures do not.
+  max_sphere = 0;
+  for (std::size_t i = 0; i < nb; ++i) {
+    if (used_up(body_moved_[i])) {
+      double d2 = 0;
+      for (int k = bodies_.first_sphere[i]; k < bodies_.first_sphere[i + 1]; ++k)
+        d2 = std::max(d2, (spheres_.position[k] - ref_sphere_pos_[k]).squaredNorm());
+      body_moved_[i] = std::sqrt(d2);
+    }
+    max_sphere = std::max(max_sphere, body_moved_[i]);
+  }
+  max_body_moved_ = max_sphere;
+  return used_up(max_sphere);
 }
 
 void Simulation::spatial_sort() {
