@@ -446,12 +446,12 @@ void Simulation::advance_bodies(double dt) {
   // positions, while they are in registers (update_motion_bounds uses it; a rebuild resets it).
   const bool track = ref_sphere_pos_.size() == spheres_.size();
   // Each sphere's exact displacement since the build takes the sphere positions of the build,
-  // 24 bytes a sphere read every step (the whole bench bed's step ran 8 % faster without it).
-  // In between, a body's bound grows by how far its spheres can have gone this step,
-  // |v| dt + |R - R_old| r (from the body alone); every kExactMovedEvery steps it is computed
-  // exactly again. A looser bound only sends more pairs to the exact test, and the rebuild's
-  // test asks for the exact figures when the bound says rebuild (update_motion_bounds): the
-  // same contacts and the same rebuilds, so the same bits.
+  // 24 bytes a sphere (2 % of a dense step, 4 % at 16 000 clumps), so it is computed every
+  // kExactMovedEvery steps (and after a rebuild or a restore). In between, a body's bound grows
+  // by how far its spheres can have gone this step, |v| dt + |R - R_old| r (from the body alone).
+  // A looser bound only sends more pairs to the exact test, and the rebuild's test asks for the
+  // exact figures when the bound says rebuild (update_motion_bounds): the same contacts and the
+  // same rebuilds, so the same bits.
   const bool exact = !move || !track || need_rebuild_ || body_moved_.size() != n || body_rotation_.size() != n ||
                      steps_since_exact_moved_ + 1 >= kExactMovedEvery;
   steps_since_exact_moved_ = exact ? 0 : steps_since_exact_moved_ + 1;
