@@ -1406,11 +1406,14 @@ void Simulation::compute_forces(bool then_kick) {
         // Nothing in them is needed now: a buffer too small, or more than twice too large (left by
         // a run on fewer threads, or by another Simulation on this thread), is given back first, so
         // that the old and the new one are never held at once.
+        // A new one has a quarter more room: sized to the step's figure alone, it was made anew at
+        // every step whose bed had a few more contacts than the last (a re-settling bed: a fresh
+        // megabyte zeroed and faulted in each step, a third of the step).
         if (found.size() < want || found.size() > 2 * want) {
           std::vector<TouchingGeometry>().swap(found);
           std::vector<TouchingAt>().swap(found_at);
+          ensure_room(want + want / 4);
         }
-        ensure_room(want);
         std::size_t n_found = 0;
         // Static, not dynamic: each thread then takes the same groups (and so mostly the same
         // bodies, which are sorted spatially) at every step, and their data stays in its core's
