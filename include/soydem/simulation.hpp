@@ -224,8 +224,7 @@ class Simulation {
   std::vector<int> group_pair_params_;    // each group's material pair, its index in pair_params_
   std::vector<double> body_moved_;          // bound on the largest displacement of a body's spheres since the build
   double max_body_moved_ = 0;               // the largest of them
-  bool body_moved_exact_ = false;           // body_moved_ is this step's exact displacement, not a bound
-  int steps_since_exact_moved_ = 0;         // steps whose body_moved_ grew by a bound (advance_bodies)
+  int steps_since_exact_moved_ = 0;         // steps whose body_moved_ grew by a bound (0: exact this step)
   std::vector<double> team_max_moved_;      // each thread's share's largest (advance_bodies)
   std::vector<double> wall_moved_;          // largest displacement of a wall group's points since the build
   std::vector<int> pair_group_start_;

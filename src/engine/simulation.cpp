@@ -455,7 +455,6 @@ void Simulation::advance_bodies(double dt) {
   const bool exact = !move || !track || need_rebuild_ || body_moved_.size() != n || body_rotation_.size() != n ||
                      steps_since_exact_moved_ + 1 >= kExactMovedEvery;
   steps_since_exact_moved_ = exact ? 0 : steps_since_exact_moved_ + 1;
-  body_moved_exact_ = exact;
   body_moved_.resize(n);
   body_rotation_.resize(n);
   // The angular velocities for the force passes too, while the rotation is in registers
@@ -587,7 +586,8 @@ bool Simulation::update_motion_bounds() {
   }
   // True when spheres that have moved m use the skin up (monotone in m, also in round-off).
   auto used_up = [&](double m) { return m > 0.5 * skin_ || m + max_wall > skin_; };
-  if (!used_up(max_sphere) || body_moved_exact_) return used_up(max_sphere);
+  const bool exact_this_step = steps_since_exact_moved_ == 0;  // advance_bodies' figures are exact
+  if (!used_up(max_sphere) || exact_this_step) return used_up(max_sphere);
   // The bounds say rebuild: the exact displacements decide, as every step did before the bounds.
   // Only the bodies whose bound uses the skin up need theirs: the others' exact figures do not.
   max_sphere = 0;
