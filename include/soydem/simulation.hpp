@@ -229,8 +229,9 @@ class Simulation {
   std::vector<double> wall_moved_;          // largest displacement of a wall group's points since the build
   std::vector<int> pair_group_start_;
   std::vector<int> group_active_start_;
-  // A touching group's totals on a (b gets -force), at the index of its first active contact:
-  // only touching groups have one, in the order the gather reads them.
+  // A touching group's totals on a (b gets -force), at the index of its first active contact,
+  // kept only for the groups of bodies whose groups lie on two threads' ranges (summed after the
+  // force pass's barrier); the others are summed in the law pass and need none.
   struct GroupTotals {
     Vec3 force{Vec3::Zero()}, torque_a{Vec3::Zero()}, torque_b{Vec3::Zero()};
   };

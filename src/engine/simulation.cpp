@@ -1544,22 +1544,28 @@ void Simulation::compute_forces(bool then_kick) {
           ta_sum += Lanes::vec(lanes.torque_a, l);
           tb_sum += Lanes::vec(lanes.torque_b, l);
           if (slot + 1 < new_start[g + 1]) return;  // the group goes on
-          group_totals_[new_start[g]] = {f_sum, ta_sum, tb_sum};
           // Straight into the sums of the bodies whose groups are all this thread's: they get
           // their groups' totals in group order, the order of a body's group list, so the bits
           // are those of summing that list afterwards (which the rest get below), on any thread
           // count. That separate pass cost 8-11 % of a dense step, all in its own loop overhead.
           const int ga = groups_[g].body_a, gb = groups_[g].body_b;
           const GroupSpan& span_a = body_group_span_[ga];
-          if (span_a.first >= g_begin && span_a.last < g_end) {
+          const bool a_here = span_a.first >= g_begin && span_a.last < g_end;
+          if (a_here) {
             bodies_.force[ga] += f_sum;
             bodies_.torque[ga] += ta_sum;
           }
           const GroupSpan& span_b = body_group_span_[gb];
-          if (span_b.first >= g_begin && span_b.last < g_end) {
+          const bool b_here = span_b.first >= g_begin && span_b.last < g_end;
+          if (b_here) {
             bodies_.force[gb] -= f_sum;
             bodies_.torque[gb] += tb_sum;
           }
+          // The rest (a body with groups on another thread's range too) are summed from the group's
+          // totals after the barrier. Stored only for them: on one thread none, and the totals of
+          // every touching group were 72 bytes a group written at every step (3 MB at 16 000
+          // clumps) that nothing read.
+          if (!a_here || !b_here) group_totals_[new_start[g]] = {f_sum, ta_sum, tb_sum};
           f_sum = ta_sum = tb_sum = Vec3::Zero();
         };
         for (std::size_t q0 = 0; q0 < n_found;) {
