@@ -229,6 +229,7 @@ class Simulation {
   std::vector<double> wall_moved_;          // largest displacement of a wall group's points since the build
   std::vector<int> pair_group_start_;
   std::vector<int> group_active_start_;
+  std::vector<int> group_start_next_;  // compute_forces' new group starts (swapped with the above)
   // A touching group's totals on a (b gets -force), at the index of its first active contact,
   // kept only for the groups of bodies whose groups lie on two threads' ranges (summed after the
   // force pass's barrier); the others are summed in the law pass and need none.

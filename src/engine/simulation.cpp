@@ -1358,7 +1358,11 @@ void Simulation::compute_forces(bool then_kick) {
   auto key_before = [](const TouchingAt& x, const TouchingAt& y) {
     return x.sphere_a != y.sphere_a ? x.sphere_a < y.sphere_a : x.sphere_b < y.sphere_b;
   };
-  std::vector<int> new_start(ngroups + 1, 0);
+  // The new list's group starts, in the buffer of the list before last (no allocation and no
+  // zeroing a step: every group's count is written below, a zero where nothing can touch).
+  std::vector<int>& new_start = group_start_next_;
+  new_start.resize(static_cast<std::size_t>(ngroups) + 1);
+  new_start[0] = 0;
   std::vector<std::size_t> team_found(static_cast<std::size_t>(omp_get_max_threads()), 0);
   ThreadSplit& group_split = group_split_;
   group_split.prepare(omp_get_max_threads());
@@ -1459,7 +1463,10 @@ void Simulation::compute_forces(bool then_kick) {
           // Nothing touched before and the closest pair's gap is wider than the two bodies have
           // moved, or their bounding spheres are apart: no contact of the pair can touch.
           const double moved = body_moved_[a] + body_moved_[b] + kGapRoundOff;
-          if (!was_active && (front.gap > moved || (xa - xb).squaredNorm() >= front.reach2)) continue;
+          if (!was_active && (front.gap > moved || (xa - xb).squaredNorm() >= front.reach2)) {
+            new_start[g + 1] = 0;
+            continue;
+          }
           const int c0 = static_cast<int>(front.first_candidate);
           const std::size_t first_found = n_found;
           auto accept = [&](int ka, int kb, const TouchingGeometry& tg) __attribute__((always_inline)) {
@@ -1836,7 +1843,7 @@ void Simulation::compute_forces(bool then_kick) {
   });
   std::swap(pcontacts_, pcontacts_next_);
   contact_report_current_ = false;
-  group_active_start_ = std::move(new_start);
+  std::swap(group_active_start_, group_start_next_);
   group_split.rebalance();
   std::swap(wcontacts_, wcontacts_next_);
   wall_split_.rebalance();
