@@ -21,6 +21,15 @@ namespace soydem {
 
 struct Ellipsoid;
 
+namespace detail {
+// A sphere pair found by the neighbour search, before it becomes a candidate of the arrays.
+struct FoundCandidate {
+  std::uint64_t key;
+  int sphere_a, sphere_b;
+  double gap;  // centre distance minus the radii
+};
+}  // namespace detail
+
 struct SimulationSettings {
   Vec3 gravity{0, 0, -9.81};
   ContactModelChoice contact;          // normal/tangential law, rolling law, multi-contact
@@ -257,6 +266,10 @@ class Simulation {
   std::vector<WallReaction> wall_reaction_parts_;  // per block of bodies and wall group
   std::vector<std::array<int, 3>> wall_candidates_;  // (sphere, group, shape) near each other
   std::vector<Vec3> ref_sphere_pos_;        // sphere positions at the last rebuild
+  // The neighbour build's found pairs, each thread's own list (each body's run in it sorted),
+  // kept from build to build: a list per body, made and freed at each build, was a few thousand
+  // allocations and a page fault per 4 KB each time (a falling bed rebuilds every ~100 steps).
+  std::vector<std::vector<detail::FoundCandidate>> build_lists_;
   std::vector<Pose> ref_wall_pose_;
   std::vector<PairParameters> pair_params_;  // per material pair, derived once
   TimeStepInfo dt_info_;

@@ -118,12 +118,7 @@ using engine::local_a_of;
 using engine::local_b_of;
 using engine::pair_key;
 
-// A sphere pair found by the neighbour search, before it becomes a ParticleContact.
-struct Candidate {
-  std::uint64_t key;
-  int sphere_a, sphere_b;
-  double gap;  // centre distance minus the radii
-};
+using Candidate = detail::FoundCandidate;
 
 // Candidates are grouped by body pair (pairs in key order) and ordered by gap inside a group,
 // ties by key: the force pass then stops at a group's first candidate whose gap is wider than
@@ -746,13 +741,22 @@ void Simulation::rebuild_neighbours() {
       for (std::size_t i = 0; i < nb; ++i) cell_items[fill[cell_of[i]]++] = static_cast<int>(i);
     }
     // Per body: the candidate sphere pairs with bodies of higher slot, pairs in key order and
-    // each pair's candidates by gap (candidate_order).
-    std::vector<std::vector<Candidate>> per_body(nb);
+    // each pair's candidates by gap (candidate_order), a run in the list of the thread that
+    // searched the body.
+    struct Run {
+      std::size_t begin = 0, count = 0;
+      int thread = 0;
+    };
+    std::vector<Run> runs(nb);
+    if (build_lists_.size() < static_cast<std::size_t>(std::max(1, omp_get_max_threads())))
+      build_lists_.resize(static_cast<std::size_t>(std::max(1, omp_get_max_threads())));
     maybe_parallel(nb >= kParallelMin / 8, [&] {
-      std::vector<Candidate> local;
+      const int me = omp_get_thread_num();
+      std::vector<Candidate>& found = build_lists_[static_cast<std::size_t>(me)];
+      found.clear();  // keeps its room
 #pragma omp for schedule(dynamic, 32)
       for (std::size_t i = 0; i < nb; ++i) {
-        local.clear();
+        const std::size_t run_begin = found.size();
         const Vec3& xi = bodies_.position[i];
         int ix, iy, iz;
         index3(xi, ix, iy, iz);
@@ -769,16 +773,21 @@ void Simulation::rebuild_neighbours() {
               for (int q = cell_start[c]; q < cell_start[c + 1]; ++q) {
                 const int j = cell_items[q];
                 if (j <= static_cast<int>(i)) continue;  // counted from j's side
+                const Vec3& xj = bodies_.position[j];
                 const double body_reach_ij = body_reach[i] + body_reach[j] + skin_ + kGapRoundOff;
-                if ((bodies_.position[j] - xi).squaredNorm() >= body_reach_ij * body_reach_ij) continue;
+                if ((xj - xi).squaredNorm() >= body_reach_ij * body_reach_ij) continue;
                 for (int ka = bodies_.first_sphere[i]; ka < bodies_.first_sphere[i + 1]; ++ka) {
                   const Vec3& pa = spheres_.position[ka];
                   const double ra = spheres_.radius[ka];
+                  // A sphere out of reach of body j's bounding sphere is out of reach of all of
+                  // j's spheres (most of a clump's, for a neighbour on one side of it).
+                  const double sphere_reach = ra + body_reach[j] + skin_ + kGapRoundOff;
+                  if ((xj - pa).squaredNorm() >= sphere_reach * sphere_reach) continue;
                   for (int kb = bodies_.first_sphere[j]; kb < bodies_.first_sphere[j + 1]; ++kb) {
                     const double reach = ra + spheres_.radius[kb] + skin_;
                     const double d2 = (spheres_.position[kb] - pa).squaredNorm();
                     if (d2 >= reach * reach) continue;
-                    local.push_back({pair_key(static_cast<int>(i), j, ka - bodies_.first_sphere[i],
+                    found.push_back({pair_key(static_cast<int>(i), j, ka - bodies_.first_sphere[i],
                                               kb - bodies_.first_sphere[j]),
                                      ka, kb, std::sqrt(d2) - (reach - skin_)});
                   }
@@ -787,16 +796,16 @@ void Simulation::rebuild_neighbours() {
             }
           }
         }
-        std::sort(local.begin(), local.end(), candidate_order);
-        per_body[i] = local;
+        std::sort(found.begin() + static_cast<std::ptrdiff_t>(run_begin), found.end(), candidate_order);
+        runs[i] = {run_begin, found.size() - run_begin, me};
       }
     });
-    // Joined in body order, each thread copying (and freeing) a range of bodies' lists, into the
-    // last build's arrays when nothing needs them (no ellipsoid warm starts to carry over): fresh
-    // arrays cost a page fault per 4 KB, and this join took ~20 ms a rebuild (as long as the
-    // search on two threads), ~7 ms with both.
+    // Joined in body order, each thread copying a range of bodies' runs, into the last build's
+    // arrays when nothing needs them (no ellipsoid warm starts to carry over): fresh arrays cost
+    // a page fault per 4 KB, and this join took ~20 ms a rebuild (as long as the search on two
+    // threads), ~7 ms with both.
     std::vector<std::size_t> body_offset(nb + 1, 0);
-    for (std::size_t i = 0; i < nb; ++i) body_offset[i + 1] = body_offset[i] + per_body[i].size();
+    for (std::size_t i = 0; i < nb; ++i) body_offset[i + 1] = body_offset[i] + runs[i].count;
     if (!has_ellipsoids()) {
       new_key.swap(cand_key_);
       new_cand.swap(cand_);
@@ -806,13 +815,11 @@ void Simulation::rebuild_neighbours() {
     new_key.resize(body_offset[nb]);
     new_cand.resize(body_offset[nb]);
     parallel_for(nb, kParallelMin / 8, [&](std::size_t i) {
-      std::size_t at = body_offset[i];
-      for (const Candidate& cd : per_body[i]) {
-        new_key[at] = cd.key;
-        new_cand[at] = {cd.sphere_a, cd.sphere_b, cd.gap};
-        ++at;
+      const Candidate* run = build_lists_[static_cast<std::size_t>(runs[i].thread)].data() + runs[i].begin;
+      for (std::size_t q = 0, at = body_offset[i]; q < runs[i].count; ++q, ++at) {
+        new_key[at] = run[q].key;
+        new_cand[at] = {run[q].sphere_a, run[q].sphere_b, run[q].gap};
       }
-      std::vector<Candidate>().swap(per_body[i]);
     });
   }
   // Ellipsoid warm starts carry over by a merge of the two lists' body pairs (both in key
