@@ -812,8 +812,13 @@ void Simulation::rebuild_neighbours() {
       new_key.clear();  // resized below without copying the old contents
       new_cand.clear();
     }
-    new_key.resize(body_offset[nb]);
-    new_cand.resize(body_offset[nb]);
+    // With a quarter more room when short: resized to the count alone they were made anew (and
+    // faulted in) at every build of a bed that gains candidates (one settling or piling up).
+    const std::size_t n_cand = body_offset[nb];
+    if (new_key.capacity() < n_cand) new_key.reserve(n_cand + n_cand / 4);
+    if (new_cand.capacity() < n_cand) new_cand.reserve(n_cand + n_cand / 4);
+    new_key.resize(n_cand);
+    new_cand.resize(n_cand);
     parallel_for(nb, kParallelMin / 8, [&](std::size_t i) {
       const Candidate* run = build_lists_[static_cast<std::size_t>(runs[i].thread)].data() + runs[i].begin;
       for (std::size_t q = 0, at = body_offset[i]; q < runs[i].count; ++q, ++at) {
