@@ -988,8 +988,17 @@ void Simulation::index_contacts() {
   groups_.resize(ng);
   group_pair_params_.resize(ng);
   const int nm = materials_.size();
-  group_active_start_.assign(ng + 1, 0);
-  group_totals_.assign(pcontacts_.size(), GroupTotals{});
+  // With a quarter more room when short (assign alone makes them anew at the count, at every
+  // build of a bed gaining groups and contacts).
+  auto assign_with_room = [](auto& v, std::size_t n, const auto& value) {
+    if (v.capacity() < n) {
+      v.clear();
+      v.reserve(n + n / 4);
+    }
+    v.assign(n, value);
+  };
+  assign_with_room(group_active_start_, ng + 1, 0);
+  assign_with_room(group_totals_, pcontacts_.size(), GroupTotals{});
   body_group_start_.assign(nb + 1, 0);
   // Active contacts belong to the group of their body pair (both lists are sorted by key);
   // an active contact without a candidate cannot happen (touching implies within reach), and
@@ -1033,7 +1042,7 @@ void Simulation::index_contacts() {
   }
   group_active_start_[ng] = static_cast<int>(o);
   for (std::size_t i = 0; i < nb; ++i) body_group_start_[i + 1] += body_group_start_[i];
-  body_group_list_.assign(2 * ng, 0);
+  assign_with_room(body_group_list_, 2 * ng, 0);
   std::vector<int> fill(body_group_start_.begin(), body_group_start_.end() - 1);
   for (std::size_t g = 0; g < ng; ++g) {
     body_group_list_[fill[groups_[g].body_a]++] = static_cast<int>(2 * g);
