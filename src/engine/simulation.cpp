@@ -120,6 +120,15 @@ using engine::pair_key;
 
 using Candidate = detail::FoundCandidate;
 
+// Room for n elements, with a quarter more when an array that had some grows: made at the count
+// alone, arrays sized by the contacts or candidates were made anew (zeroed, faulted in) at every
+// step or build of a bed that gains them (one settling or piling up). Callers that do not need
+// the old elements clear first, so that nothing is copied.
+template <class V>
+void reserve_with_room(V& v, std::size_t n) {
+  if (v.capacity() < n) v.reserve(v.capacity() == 0 ? n : n + n / 4);
+}
+
 // Candidates are grouped by body pair (pairs in key order) and ordered by gap inside a group,
 // ties by key: the force pass then stops at a group's first candidate whose gap is wider than
 // the bodies have moved, without reading the far ones (most of a group, in a settled bed).
@@ -812,11 +821,9 @@ void Simulation::rebuild_neighbours() {
       new_key.clear();  // resized below without copying the old contents
       new_cand.clear();
     }
-    // With a quarter more room when short: resized to the count alone they were made anew (and
-    // faulted in) at every build of a bed that gains candidates (one settling or piling up).
     const std::size_t n_cand = body_offset[nb];
-    if (new_key.capacity() < n_cand) new_key.reserve(n_cand + n_cand / 4);
-    if (new_cand.capacity() < n_cand) new_cand.reserve(n_cand + n_cand / 4);
+    reserve_with_room(new_key, n_cand);
+    reserve_with_room(new_cand, n_cand);
     new_key.resize(n_cand);
     new_cand.resize(n_cand);
     parallel_for(nb, kParallelMin / 8, [&](std::size_t i) {
@@ -988,13 +995,9 @@ void Simulation::index_contacts() {
   groups_.resize(ng);
   group_pair_params_.resize(ng);
   const int nm = materials_.size();
-  // With a quarter more room when short (assign alone makes them anew at the count, at every
-  // build of a bed gaining groups and contacts).
   auto assign_with_room = [](auto& v, std::size_t n, const auto& value) {
-    if (v.capacity() < n) {
-      v.clear();
-      v.reserve(n + n / 4);
-    }
+    v.clear();
+    reserve_with_room(v, n);
     v.assign(n, value);
   };
   assign_with_room(group_active_start_, ng + 1, 0);
