@@ -268,7 +268,7 @@ class Simulation {
   std::vector<Vec3> ref_sphere_pos_;        // sphere positions at the last rebuild
   // The neighbour build's found pairs, each thread's own list (each body's run in it sorted),
   // kept from build to build: a list per body, made and freed at each build, was a few thousand
-  // allocations and a page fault per 4 KB each time (a falling bed rebuilds every ~100 steps).
+  // allocations a build (bench/RESULTS.md: a bed rebuilding every ~40 steps ran 4.5 % faster).
   std::vector<std::vector<detail::FoundCandidate>> build_lists_;
   std::vector<Pose> ref_wall_pose_;
   std::vector<PairParameters> pair_params_;  // per material pair, derived once
