@@ -757,8 +757,8 @@ void Simulation::rebuild_neighbours() {
       int thread = 0;
     };
     std::vector<Run> runs(nb);
-    if (build_lists_.size() < static_cast<std::size_t>(std::max(1, omp_get_max_threads())))
-      build_lists_.resize(static_cast<std::size_t>(std::max(1, omp_get_max_threads())));
+    const std::size_t n_lists = static_cast<std::size_t>(std::max(1, omp_get_max_threads()));
+    if (build_lists_.size() < n_lists) build_lists_.resize(n_lists);
     maybe_parallel(nb >= kParallelMin / 8, [&] {
       const int me = omp_get_thread_num();
       std::vector<Candidate>& found = build_lists_[static_cast<std::size_t>(me)];
@@ -1001,7 +1001,6 @@ void Simulation::index_contacts() {
     v.assign(n, value);
   };
   assign_with_room(group_active_start_, ng + 1, 0);
-  assign_with_room(group_totals_, pcontacts_.size(), GroupTotals{});
   body_group_start_.assign(nb + 1, 0);
   // Active contacts belong to the group of their body pair (both lists are sorted by key);
   // an active contact without a candidate cannot happen (touching implies within reach), and
@@ -1036,10 +1035,7 @@ void Simulation::index_contacts() {
     group_pair_params_[g] = ta.material * nm + tb.material;
     while (o < pcontacts_.size() && (pcontacts_[o].key >> 16) < pair) ++o;
     group_active_start_[g] = static_cast<int>(o);
-    while (o < pcontacts_.size() && (pcontacts_[o].key >> 16) == pair) {
-      group_totals_[group_active_start_[g]].force += pcontacts_[o].force;  // until the next evaluation
-      ++o;
-    }
+    while (o < pcontacts_.size() && (pcontacts_[o].key >> 16) == pair) ++o;
     ++body_group_start_[a + 1];
     ++body_group_start_[b + 1];
   }
