@@ -1576,14 +1576,16 @@ void Simulation::compute_forces(bool then_kick) {
           // are those of summing that list afterwards (which the rest get below), on any thread
           // count. That separate pass cost 8-11 % of a dense step, all in its own loop overhead.
           const int ga = groups_[g].body_a, gb = groups_[g].body_b;
+          // One thread's range holds every group: no span to look up (body b's is a scattered load;
+          // +1.2 % on one thread, 2026-12-24).
           const GroupSpan& span_a = body_group_span_[ga];
-          const bool a_here = span_a.first >= g_begin && span_a.last < g_end;
+          const bool a_here = team == 1 || (span_a.first >= g_begin && span_a.last < g_end);
           if (a_here) {
             bodies_.force[ga] += f_sum;
             bodies_.torque[ga] += ta_sum;
           }
           const GroupSpan& span_b = body_group_span_[gb];
-          const bool b_here = span_b.first >= g_begin && span_b.last < g_end;
+          const bool b_here = team == 1 || (span_b.first >= g_begin && span_b.last < g_end);
           if (b_here) {
             bodies_.force[gb] -= f_sum;
             bodies_.torque[gb] += tb_sum;
