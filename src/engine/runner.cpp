@@ -19,6 +19,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -306,6 +307,34 @@ std::uint64_t config_hash(const std::string& text) { return fnv1a(text); }
 void return_freed_memory_promptly() {
   // Setting the trim threshold also fixes the mmap threshold at its default (mallopt(3)).
   mallopt(M_TRIM_THRESHOLD, 128 * 1024);
+}
+
+std::string tunables_with_huge_pages(const std::string& current) {
+  if (current.find("glibc.malloc.hugetlb") != std::string::npos) return "";  // the user's choice, or ours
+  return current.empty() ? "glibc.malloc.hugetlb=1" : current + ":glibc.malloc.hugetlb=1";
+}
+
+void use_huge_pages_for_large_arrays(char** argv) {
+#if defined(__linux__) && defined(__GLIBC__)
+  if (const char* opt = std::getenv("SOYDEM_HUGE_PAGES"); opt != nullptr && std::string(opt) == "0") return;
+  const char* old = std::getenv("GLIBC_TUNABLES");
+  const std::string next = tunables_with_huge_pages(old ? old : "");
+  if (next.empty()) return;
+  {
+    std::ifstream thp("/sys/kernel/mm/transparent_hugepage/enabled");
+    std::string mode;
+    if (!std::getline(thp, mode) || mode.find("[never]") != std::string::npos) return;
+  }
+  const std::string saved = old ? old : "";
+  if (setenv("GLIBC_TUNABLES", next.c_str(), 1) != 0) return;
+  execv("/proc/self/exe", argv);  // returns only on failure
+  if (old)
+    setenv("GLIBC_TUNABLES", saved.c_str(), 1);
+  else
+    unsetenv("GLIBC_TUNABLES");
+#else
+  (void)argv;
+#endif
 }
 
 CheckpointFile read_checkpoint(const std::string& path_in) {
