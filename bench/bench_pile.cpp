@@ -440,8 +440,9 @@ int scaling(const Options& o) {
 
 }  // namespace
 
+SOYDEM_START_WITH_HUGE_PAGES();  // as the soydem program does
+
 int main(int argc, char** argv) {
-  soydem::use_huge_pages_for_large_arrays(argv);
   soydem::return_freed_memory_promptly();  // as the soydem program does
   const double rss_start = peak_rss_bytes();  // the program and its libraries, before any particle
   Options o;

@@ -78,15 +78,21 @@ struct CheckpointFile {
 // 1.89 KiB a sphere), no change in speed (bench/RESULTS.md, 2026-12-16 night).
 void return_freed_memory_promptly();
 
-// For the same programs, first thing in main(): memory for large arrays in 2 MB pages (Linux
+// For the same programs, before anything else runs: memory for large arrays in 2 MB pages (Linux
 // transparent huge pages, through glibc's tunable glibc.malloc.hugetlb=1). glibc reads its
 // tunables only when a program starts, so the program starts itself again (execv of
 // /proc/self/exe, same arguments) with the tunable added to GLIBC_TUNABLES. Nothing happens when
 // the tunable is set already, when SOYDEM_HUGE_PAGES=0, when the kernel has huge pages disabled
 // ("never"), off Linux/glibc, or when the restart fails (the program then goes on as it is).
-// Speed only, results unchanged: a 16 000-clump bed +4.7 %, 4000 clumps no change (bench/RESULTS.md,
-// 2026-12-24 third session).
-void use_huge_pages_for_large_arrays(char** argv);
+// Speed only, results unchanged: a 16 000-clump bed +3 to +8 %, 4000 clumps no change
+// (bench/RESULTS.md, 2026-12-24 third session).
+// Called through SOYDEM_START_WITH_HUGE_PAGES, from the program's .preinit_array: that runs before
+// any shared library's initialiser, and OpenMP's binds the process to its first place when
+// OMP_PROC_BIND is set, a binding that a restart from main() inherited (two threads on one CPU).
+void use_huge_pages_for_large_arrays(char** argv, char** envp);
+#define SOYDEM_START_WITH_HUGE_PAGES()                                                                \
+  [[gnu::used, gnu::section(".preinit_array")]] static void (*const soydem_start_with_huge_pages)( \
+      int, char**, char**) = [](int, char** argv, char** envp) { soydem::use_huge_pages_for_large_arrays(argv, envp); }
 // The GLIBC_TUNABLES value with the tunable added ("" when `current` has it already).
 std::string tunables_with_huge_pages(const std::string& current);
 

@@ -23,8 +23,9 @@ CommandRegistrar::CommandRegistrar(std::string sort_key, CommandSetup setup) {
 
 }  // namespace soydem::cli
 
+SOYDEM_START_WITH_HUGE_PAGES();
+
 int main(int argc, char** argv) {
-  soydem::use_huge_pages_for_large_arrays(argv);
   soydem::return_freed_memory_promptly();
   CLI::App app{"soydem - discrete element simulation of soybean seeds and other grains"};
   app.set_version_flag("--version", std::string("soydem ") + SOYDEM_VERSION);

@@ -8,6 +8,7 @@
 #include "soydem/io/render.hpp"
 #include "soydem/io/vtk.hpp"
 
+#include <fcntl.h>
 #include <fmt/core.h>
 #include <malloc.h>
 #include <omp.h>
@@ -314,26 +315,41 @@ std::string tunables_with_huge_pages(const std::string& current) {
   return current.empty() ? "glibc.malloc.hugetlb=1" : current + ":glibc.malloc.hugetlb=1";
 }
 
-void use_huge_pages_for_large_arrays(char** argv) {
+void use_huge_pages_for_large_arrays(char** argv, char** envp) {
 #if defined(__linux__) && defined(__GLIBC__)
-  if (const char* opt = std::getenv("SOYDEM_HUGE_PAGES"); opt != nullptr && std::string(opt) == "0") return;
-  const char* old = std::getenv("GLIBC_TUNABLES");
-  const std::string next = tunables_with_huge_pages(old ? old : "");
+  // From envp, not getenv/setenv: in .preinit_array the C library's own environment pointer is
+  // not set yet (getenv sees nothing, and a setenv there made a new environment of one variable).
+  if (argv == nullptr || envp == nullptr) return;
+  const char* tunables = nullptr;
+  std::size_t n_env = 0;
+  for (; envp[n_env] != nullptr; ++n_env) {
+    const char* e = envp[n_env];
+    if (std::strcmp(e, "SOYDEM_HUGE_PAGES=0") == 0) return;
+    if (std::strncmp(e, "GLIBC_TUNABLES=", 15) == 0) tunables = e + 15;
+  }
+  const std::string next = tunables_with_huge_pages(tunables ? tunables : "");
   if (next.empty()) return;
   {
-    std::ifstream thp("/sys/kernel/mm/transparent_hugepage/enabled");
-    std::string mode;
-    if (!std::getline(thp, mode) || mode.find("[never]") != std::string::npos) return;
+    // Plain reads: the C++ streams are not set up yet either.
+    char mode[128] = {};
+    const int fd = open("/sys/kernel/mm/transparent_hugepage/enabled", O_RDONLY | O_CLOEXEC);
+    if (fd < 0) return;
+    const ssize_t got = read(fd, mode, sizeof mode - 1);
+    close(fd);
+    if (got <= 0 || std::strstr(mode, "[never]") != nullptr) return;
   }
-  const std::string saved = old ? old : "";
-  if (setenv("GLIBC_TUNABLES", next.c_str(), 1) != 0) return;
-  execv("/proc/self/exe", argv);  // returns only on failure
-  if (old)
-    setenv("GLIBC_TUNABLES", saved.c_str(), 1);
-  else
-    unsetenv("GLIBC_TUNABLES");
+  // The same environment with GLIBC_TUNABLES replaced (or added).
+  const std::string entry = "GLIBC_TUNABLES=" + next;
+  std::vector<char*> env;
+  env.reserve(n_env + 2);
+  for (std::size_t k = 0; k < n_env; ++k)
+    if (std::strncmp(envp[k], "GLIBC_TUNABLES=", 15) != 0) env.push_back(envp[k]);
+  env.push_back(const_cast<char*>(entry.c_str()));
+  env.push_back(nullptr);
+  execve("/proc/self/exe", argv, env.data());  // returns only on failure: go on as it is
 #else
   (void)argv;
+  (void)envp;
 #endif
 }
 

@@ -1,10 +1,13 @@
-// use_huge_pages_for_large_arrays (runner.hpp): the GLIBC_TUNABLES value it asks for, and the
-// restart itself, run in a forked child of this test program: the restarted program reports its
-// environment and arguments from a static initialiser (before gtest's main) and exits.
+// use_huge_pages_for_large_arrays (runner.hpp). This test program starts the way the soydem program
+// does (SOYDEM_START_WITH_HUGE_PAGES), and the tests start it again as a child with a chosen
+// environment: the child, restarted or not, reports its GLIBC_TUNABLES, command line, environment
+// and OpenMP places from a static initialiser (before gtest's main) and exits.
 #include "soydem/runner.hpp"
 
 #include <gtest/gtest.h>
+#include <omp.h>
 
+#include <sched.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -13,6 +16,9 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
+
+SOYDEM_START_WITH_HUGE_PAGES();
 
 namespace {
 
@@ -25,7 +31,7 @@ std::string read_file(const std::string& path) {
   return ss.str();
 }
 
-// In the restarted program: its GLIBC_TUNABLES and command line, then exit.
+// In the child: what it started with, one item a line, then exit.
 const bool kReportedAndExited = [] {
   const char* report = std::getenv(kReportVariable);
   if (report == nullptr) return false;
@@ -33,7 +39,11 @@ const bool kReportedAndExited = [] {
   for (char& c : cmdline)
     if (c == '\0') c = ' ';
   const char* tunables = std::getenv("GLIBC_TUNABLES");
-  std::ofstream(report) << "restarted\n" << (tunables ? tunables : "") << "\n" << cmdline << "\n";
+  const char* kept = std::getenv("SOYDEM_TEST_KEPT");
+  std::ofstream(report) << (tunables ? tunables : "") << "\n"
+                        << cmdline << "\n"
+                        << (kept ? kept : "") << "\n"
+                        << omp_get_num_places() << "\n";
   std::_Exit(0);
 }();
 
@@ -43,42 +53,46 @@ bool kernel_has_huge_pages() {
   return std::getline(thp, mode) && mode.find("[never]") == std::string::npos;
 }
 
-struct Outcome {
-  bool restarted = false;
-  std::string tunables, cmdline;
+int usable_cpus() {
+  cpu_set_t set;
+  return sched_getaffinity(0, sizeof set, &set) == 0 ? CPU_COUNT(&set) : 1;
+}
+
+struct Report {
+  std::string tunables, cmdline, kept;
+  int places = 0;
 };
 
-// Forks; the child sets the environment, calls the function with a marker argument, and reports
-// "not restarted" itself when the call returns.
-Outcome run_child(const char* glibc_tunables, const char* soydem_huge_pages) {
+// Starts this program again with exactly `env` (plus the report's path) and a marker argument.
+Report run_child(std::vector<std::string> env) {
   const std::string report =
       (std::filesystem::temp_directory_path() / ("soydem_huge_pages_" + std::to_string(getpid()) + ".txt")).string();
   std::filesystem::remove(report);
+  env.push_back(std::string(kReportVariable) + "=" + report);
+  const std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
   const pid_t pid = fork();
   if (pid == 0) {
-    setenv(kReportVariable, report.c_str(), 1);
-    if (glibc_tunables) setenv("GLIBC_TUNABLES", glibc_tunables, 1); else unsetenv("GLIBC_TUNABLES");
-    if (soydem_huge_pages) setenv("SOYDEM_HUGE_PAGES", soydem_huge_pages, 1); else unsetenv("SOYDEM_HUGE_PAGES");
-    std::string self = std::filesystem::read_symlink("/proc/self/exe").string();
-    std::string marker = "--marker-argument";
-    char* argv[] = {self.data(), marker.data(), nullptr};
-    soydem::use_huge_pages_for_large_arrays(argv);
-    const char* tunables = std::getenv("GLIBC_TUNABLES");
-    std::ofstream(report) << "not restarted\n" << (tunables ? tunables : "") << "\n\n";
-    std::_Exit(0);
+    std::vector<char*> envp;
+    for (auto& e : env) envp.push_back(e.data());
+    envp.push_back(nullptr);
+    std::string arg0 = self, marker = "--marker-argument";
+    char* argv[] = {arg0.data(), marker.data(), nullptr};
+    execve(self.c_str(), argv, envp.data());
+    std::_Exit(127);
   }
   int status = 0;
   waitpid(pid, &status, 0);
-  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << "the child did not report";
   std::istringstream in(read_file(report));
   std::filesystem::remove(report);
-  Outcome o;
-  std::string first;
-  std::getline(in, first);
-  o.restarted = first == "restarted";
-  std::getline(in, o.tunables);
-  std::getline(in, o.cmdline);
-  return o;
+  Report r;
+  std::string places;
+  std::getline(in, r.tunables);
+  std::getline(in, r.cmdline);
+  std::getline(in, r.kept);
+  std::getline(in, places);
+  r.places = places.empty() ? 0 : std::stoi(places);
+  return r;
 }
 
 }  // namespace
@@ -91,27 +105,22 @@ TEST(HugePages, TunableAddedToWhatIsSetUnlessTheUserChoseAlready) {
   EXPECT_EQ(soydem::tunables_with_huge_pages("glibc.malloc.hugetlb=1:glibc.malloc.arena_max=2"), "");
 }
 
-TEST(HugePages, ProgramRestartsOnceWithTheTunableAndItsArguments) {
+TEST(HugePages, ProgramRestartsWithTheTunableItsArgumentsAndItsEnvironment) {
   ASSERT_FALSE(kReportedAndExited);
-  const Outcome o = run_child(nullptr, nullptr);
-  if (!kernel_has_huge_pages()) {
-    EXPECT_FALSE(o.restarted) << "no restart where the kernel has no huge pages";
-    return;
-  }
-  ASSERT_TRUE(o.restarted);
-  EXPECT_EQ(o.tunables, "glibc.malloc.hugetlb=1");
-  EXPECT_NE(o.cmdline.find(" --marker-argument"), std::string::npos) << o.cmdline;
+  // OpenMP's places as the benchmark sets them: a restart after OpenMP had bound the first
+  // process to its first place left the restarted one a single usable CPU (two threads on one).
+  const Report r = run_child({"SOYDEM_TEST_KEPT=kept", "OMP_PLACES={0},{1}", "OMP_PROC_BIND=close"});
+  EXPECT_EQ(r.tunables, kernel_has_huge_pages() ? "glibc.malloc.hugetlb=1" : "");
+  EXPECT_NE(r.cmdline.find(" --marker-argument"), std::string::npos) << r.cmdline;
+  EXPECT_EQ(r.kept, "kept");
+  if (usable_cpus() >= 2) EXPECT_EQ(r.places, 2);
   // The user's other tunables are kept.
-  const Outcome kept = run_child("glibc.malloc.arena_max=2", nullptr);
-  ASSERT_TRUE(kept.restarted);
-  EXPECT_EQ(kept.tunables, "glibc.malloc.arena_max=2:glibc.malloc.hugetlb=1");
+  const Report kept = run_child({"GLIBC_TUNABLES=glibc.malloc.arena_max=2"});
+  EXPECT_EQ(kept.tunables, kernel_has_huge_pages() ? "glibc.malloc.arena_max=2:glibc.malloc.hugetlb=1"
+                                                   : "glibc.malloc.arena_max=2");
 }
 
 TEST(HugePages, NoRestartWhenTurnedOffOrChosenByTheUser) {
-  const Outcome off = run_child(nullptr, "0");
-  EXPECT_FALSE(off.restarted);
-  EXPECT_EQ(off.tunables, "");
-  const Outcome chosen = run_child("glibc.malloc.hugetlb=0", nullptr);
-  EXPECT_FALSE(chosen.restarted);
-  EXPECT_EQ(chosen.tunables, "glibc.malloc.hugetlb=0");
+  EXPECT_EQ(run_child({"SOYDEM_HUGE_PAGES=0", "SOYDEM_TEST_KEPT=kept"}).tunables, "");
+  EXPECT_EQ(run_child({"GLIBC_TUNABLES=glibc.malloc.hugetlb=0"}).tunables, "glibc.malloc.hugetlb=0");
 }
