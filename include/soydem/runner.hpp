@@ -80,8 +80,8 @@ void return_freed_memory_promptly();
 
 // For the same programs, before anything else runs: memory for large arrays in 2 MB pages (Linux
 // transparent huge pages, through glibc's tunable glibc.malloc.hugetlb=1). glibc reads its
-// tunables only when a program starts, so the program starts itself again (execv of
-// /proc/self/exe, same arguments) with the tunable added to GLIBC_TUNABLES. Nothing happens when
+// tunables only when a program starts, so the program starts itself again (execve of
+// /proc/self/exe, same arguments and environment) with the tunable added to GLIBC_TUNABLES. Nothing happens when
 // the tunable is set already, when SOYDEM_HUGE_PAGES=0, when the kernel has huge pages disabled
 // ("never"), off Linux/glibc, or when the restart fails (the program then goes on as it is).
 // Speed only, results unchanged: a 16 000-clump bed +3 to +8 %, 4000 clumps no change

@@ -53,9 +53,10 @@ bool kernel_has_huge_pages() {
   return std::getline(thp, mode) && mode.find("[never]") == std::string::npos;
 }
 
-int usable_cpus() {
+// CPUs 0 and 1 both usable here (the places the check below names).
+bool cpus_0_and_1_usable() {
   cpu_set_t set;
-  return sched_getaffinity(0, sizeof set, &set) == 0 ? CPU_COUNT(&set) : 1;
+  return sched_getaffinity(0, sizeof set, &set) == 0 && CPU_ISSET(0, &set) && CPU_ISSET(1, &set);
 }
 
 struct Report {
@@ -113,7 +114,7 @@ TEST(HugePages, ProgramRestartsWithTheTunableItsArgumentsAndItsEnvironment) {
   EXPECT_EQ(r.tunables, kernel_has_huge_pages() ? "glibc.malloc.hugetlb=1" : "");
   EXPECT_NE(r.cmdline.find(" --marker-argument"), std::string::npos) << r.cmdline;
   EXPECT_EQ(r.kept, "kept");
-  if (usable_cpus() >= 2) EXPECT_EQ(r.places, 2);
+  if (cpus_0_and_1_usable()) EXPECT_EQ(r.places, 2);
   // The user's other tunables are kept.
   const Report kept = run_child({"GLIBC_TUNABLES=glibc.malloc.arena_max=2"});
   EXPECT_EQ(kept.tunables, kernel_has_huge_pages() ? "glibc.malloc.arena_max=2:glibc.malloc.hugetlb=1"
