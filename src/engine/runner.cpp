@@ -20,7 +20,6 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -320,12 +319,14 @@ void use_huge_pages_for_large_arrays(char** argv, char** envp) {
   // From envp, not getenv/setenv: in .preinit_array the C library's own environment pointer is
   // not set yet (getenv sees nothing, and a setenv there made a new environment of one variable).
   if (argv == nullptr || envp == nullptr) return;
+  constexpr std::string_view kTunables = "GLIBC_TUNABLES=";
+  auto is_tunables = [&](const char* e) { return std::strncmp(e, kTunables.data(), kTunables.size()) == 0; };
   const char* tunables = nullptr;
   std::size_t n_env = 0;
   for (; envp[n_env] != nullptr; ++n_env) {
     const char* e = envp[n_env];
     if (std::strcmp(e, "SOYDEM_HUGE_PAGES=0") == 0) return;
-    if (std::strncmp(e, "GLIBC_TUNABLES=", 15) == 0) tunables = e + 15;
+    if (is_tunables(e)) tunables = e + kTunables.size();
   }
   const std::string next = tunables_with_huge_pages(tunables ? tunables : "");
   if (next.empty()) return;
@@ -339,11 +340,11 @@ void use_huge_pages_for_large_arrays(char** argv, char** envp) {
     if (got <= 0 || std::strstr(mode, "[never]") != nullptr) return;
   }
   // The same environment with GLIBC_TUNABLES replaced (or added).
-  const std::string entry = "GLIBC_TUNABLES=" + next;
+  const std::string entry = std::string(kTunables) + next;
   std::vector<char*> env;
   env.reserve(n_env + 2);
   for (std::size_t k = 0; k < n_env; ++k)
-    if (std::strncmp(envp[k], "GLIBC_TUNABLES=", 15) != 0) env.push_back(envp[k]);
+    if (!is_tunables(envp[k])) env.push_back(envp[k]);
   env.push_back(const_cast<char*>(entry.c_str()));
   env.push_back(nullptr);
   execve("/proc/self/exe", argv, env.data());  // returns only on failure: go on as it is
