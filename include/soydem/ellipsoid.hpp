@@ -6,6 +6,7 @@
 #include "soydem/types.hpp"
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 namespace soydem {
@@ -85,9 +86,13 @@ EllipsoidContact ellipsoid_plane_contact(const Ellipsoid& a, const Vec3& plane_p
 
 // Ellipsoid against the triangle (v0, v1, v2), two-sided: the face normal is taken on the
 // side of the ellipsoid centre. Overlap = -min over the triangle of the signed distance to
-// the ellipsoid; the minimising feature is reported in `feature`.
+// the ellipsoid; the minimising feature is reported in `feature`. As for the pairs, the
+// result is exact only when overlap > -margin: features that cannot reach that (the plane,
+// or an edge's line, too far from the ellipsoid) are not solved, and the overlap is then an
+// upper bound that is <= -margin.
 EllipsoidContact ellipsoid_triangle_contact(const Ellipsoid& a, const Vec3& v0, const Vec3& v1,
-                                            const Vec3& v2);
+                                            const Vec3& v2,
+                                            double margin = std::numeric_limits<double>::infinity());
 
 // Ellipsoid against the straight line through `point` with unit `direction`
 // (an edge without end points): the exact common normal via the ellipsoid's shadow.

@@ -43,7 +43,7 @@ EllipsoidContact ellipsoid_line_contact(const Ellipsoid& a, const Vec3& point,
 }
 
 EllipsoidContact ellipsoid_triangle_contact(const Ellipsoid& a, const Vec3& v0, const Vec3& v1,
-                                            const Vec3& v2) {
+                                            const Vec3& v2, double margin) {
   const Vec3 v[3] = {v0, v1, v2};
   Vec3 n = (v1 - v0).cross(v2 - v0);
   const double twice_area = n.norm();
@@ -70,7 +70,19 @@ EllipsoidContact ellipsoid_triangle_contact(const Ellipsoid& a, const Vec3& v0, 
       best.feature = 0;
       return best;
     }
+    // Every point of the triangle lies in the plane, so no edge or vertex overlaps more than
+    // the plane does (each overlap is the shortest translation that frees the ellipsoid from
+    // that feature, and the plane's frees it from all of them).
+    if (face.overlap <= -margin) {
+      best = face;
+      best.touching = false;
+      return best;
+    }
   }
+  // The ellipsoid lies inside its bounding sphere, so an edge's line (and its end points) can
+  // overlap it by no more than the sphere's overlap with the line: a line farther than
+  // `reach` from the centre needs no solve (two of a face's three edges, mostly).
+  const double reach = a.max_semi_axis() + margin;
   // Otherwise the minimum of the (convex) signed distance lies on the boundary: on an edge
   // interior, or else at the end point nearest to the line's minimum.
   for (int i = 0; i < 3; ++i) {
@@ -82,7 +94,19 @@ EllipsoidContact ellipsoid_triangle_contact(const Ellipsoid& a, const Vec3& v0, 
     bool at_vertex = len <= 0;
     int vertex = i;
     if (!at_vertex) {
-      c = ellipsoid_line_contact(a, p, (q - p) / len, &s);
+      const Vec3 dir = (q - p) / len;
+      const Vec3 off = a.center - p;
+      const double line_distance2 = (off - off.dot(dir) * dir).squaredNorm();
+      if (line_distance2 >= reach * reach) {
+        const double bound = a.max_semi_axis() - std::sqrt(line_distance2);  // <= -margin
+        if (bound > best.overlap) {
+          best = EllipsoidContact{};
+          best.overlap = bound;
+          best.feature = 1 + i;
+        }
+        continue;
+      }
+      c = ellipsoid_line_contact(a, p, dir, &s);
       c.feature = 1 + i;
       if (s < 0 || s > len) {
         at_vertex = true;

@@ -257,7 +257,7 @@ void MeshShape::ellipsoid_contacts(const Vec3& c, const Mat3& R, const Vec3& sem
   auto contact_with = [&](int tri) {
     const auto& t = mesh_.triangles[tri];
     return ellipsoid_triangle_contact(e, mesh_.vertices[t[0]], mesh_.vertices[t[1]],
-                                      mesh_.vertices[t[2]]);
+                                      mesh_.vertices[t[2]], margin);
   };
   // The ellipsoid's contact points come from an iterative search: "the same point" is
   // looser than for spheres but far below any feature size.

@@ -247,6 +247,49 @@ TEST(EllipsoidTriangle, AgreesWithBruteForceOnFacesEdgesAndVertices) {
   EXPECT_GT(seen[2], 0);
 }
 
+// The margin only skips what cannot reach it: wherever the full answer overlaps by more than
+// -margin, the answer with the margin is the same to the bit; elsewhere it is an upper bound
+// that is <= -margin (as for the pairs). A bound without the margin, or from the smallest
+// semi-axis instead of the largest, fails the first half.
+TEST(EllipsoidTriangle, MarginSkipsOnlyFeaturesThatCannotReachIt) {
+  std::mt19937 rng(27);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int exact = 0, bounded = 0, by_edge = 0;
+  for (int trial = 0; trial < 600; ++trial) {
+    const Ellipsoid e{Vec3(u(rng), u(rng), u(rng)), random_rotation(rng), kAxes};
+    const Vec3 n = random_unit(rng);
+    const Vec3 t1 = n.unitOrthogonal(), t2 = n.cross(t1);
+    const Vec3 tip = ellipsoid_support_point(e, n);
+    // From 0.3 deep to 0.6 apart, and from over the face to 5 to the side of it.
+    const Vec3 base = tip - (0.3 - 0.9 * u(rng)) * n + 5.0 * (u(rng) - 0.5) * t1 + 5.0 * (u(rng) - 0.5) * t2;
+    const double size = 0.5 + 3.0 * u(rng);
+    const Vec3 v0 = base + size * (-0.8 * t1 - 0.9 * t2) + 0.2 * (u(rng) - 0.5) * n;
+    const Vec3 v1 = base + size * (0.9 * t1 + 0.1 * t2) + 0.2 * (u(rng) - 0.5) * n;
+    const Vec3 v2 = base + size * (-0.7 * t1 + 0.9 * t2) + 0.2 * (u(rng) - 0.5) * n;
+    const EllipsoidContact full = ellipsoid_triangle_contact(e, v0, v1, v2);
+    for (const double margin : {0.0, 0.05, 0.4}) {
+      const EllipsoidContact cut = ellipsoid_triangle_contact(e, v0, v1, v2, margin);
+      if (full.overlap > -margin) {
+        ++exact;
+        if (full.feature != 0) ++by_edge;
+        EXPECT_EQ(cut.overlap, full.overlap) << trial << " margin " << margin;
+        EXPECT_EQ(cut.feature, full.feature) << trial << " margin " << margin;
+        EXPECT_EQ(cut.touching, full.touching) << trial;
+        EXPECT_EQ((cut.point - full.point).norm(), 0.0) << trial;
+        EXPECT_EQ((cut.normal - full.normal).norm(), 0.0) << trial;
+      } else {
+        ++bounded;
+        EXPECT_LE(cut.overlap, -margin) << trial << " margin " << margin;
+        EXPECT_GE(cut.overlap, full.overlap) << trial << " margin " << margin;
+        EXPECT_FALSE(cut.touching) << trial;
+      }
+    }
+  }
+  EXPECT_GT(exact, 200);
+  EXPECT_GT(by_edge, 50);
+  EXPECT_GT(bounded, 200);
+}
+
 TEST(EllipsoidTriangle, LargeTriangleEqualsThePlane) {
   const Ellipsoid e{Vec3(0.1, 0.2, 0.9), Eigen::AngleAxisd(0.4, Vec3(1, 2, 3).normalized()).toRotationMatrix(), kAxes};
   const EllipsoidContact t = ellipsoid_triangle_contact(e, Vec3(-50, -50, 0), Vec3(50, -50, 0), Vec3(0, 60, 0));
