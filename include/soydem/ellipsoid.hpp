@@ -65,12 +65,14 @@ struct PerramWertheimResult {
   double contact_function = 0;
   double lambda = 0.5;
   Vec3 normal_guess{Vec3::UnitX()};  // unit, from A towards B: normal of the scaled pair at contact
+  int iterations = 0;                 // of the safeguarded Newton solve for lambda
 };
 PerramWertheimResult perram_wertheim(const Ellipsoid& a, const Ellipsoid& b,
                                      double warm_start = kEllipsoidColdStart);
 
 // Ellipsoid A against ellipsoid B. Pairs further apart than `margin` are rejected cheaply
-// (bounding spheres, then the PW scale); otherwise every field is exact to ~1e-12 relative.
+// (bounding spheres, the slab across the centre line, then the PW scale); otherwise every
+// field is exact to ~1e-12 relative.
 EllipsoidContact ellipsoid_ellipsoid_contact(const Ellipsoid& a, const Ellipsoid& b,
                                              double margin = 0,
                                              double warm_start = kEllipsoidColdStart);

@@ -57,16 +57,22 @@ PerramWertheimResult perram_wertheim(const Ellipsoid& a, const Ellipsoid& b, dou
   };
   double l = (warm_start > 0 && warm_start < 1) ? std::clamp(warm_start, lo, hi) : 0.5 * (lo + hi);
   for (int it = 0; it < 100 && hi > lo; ++it) {
+    ++res.iterations;
     double d1, d2;
     derivatives(l, d1, d2);
     if (d1 > 0) lo = l;
     else if (d1 < 0) hi = l;
     else break;
     double next = d2 < 0 ? l - d1 / d2 : 0.5 * (lo + hi);
+    // Converged when the Newton step itself is round-off. Tested after the safeguard, as it
+    // was, a converged step lands on the bracket end just moved to l and was replaced by a
+    // bisection: some 25 more iterations for a third of the pairs (bench/RESULTS.md).
+    if (std::abs(next - l) <= 1e-15) {
+      if (next > lo && next < hi) l = next;
+      break;
+    }
     if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
-    const bool done = std::abs(next - l) <= 1e-15;
     l = next;
-    if (done) break;
   }
   double f = 0;
   Vec3 n_local = Vec3::Zero();  // G^-1 r in A's unit-sphere frame
@@ -170,6 +176,18 @@ EllipsoidContact ellipsoid_ellipsoid_contact(const Ellipsoid& a, const Ellipsoid
     r.overlap = reach - dist;
     return r;
   }
+  // The two planes across the centre line that touch the ellipsoids (support function
+  // h(u) = c.u + sqrt(u^T M u)) leave a slab between them, and the gap is at least its width:
+  // a seed beside another along its thin axis needs no Perram-Wertheim solve.
+  const Mat3 ma = a.covariance(), mb = b.covariance();
+  if (dist > 0) {
+    const Vec3 u = d / dist;
+    const double slab = dist - std::sqrt(u.dot(ma * u)) - std::sqrt(u.dot(mb * u));
+    if (slab >= margin) {
+      r.overlap = -slab;
+      return r;
+    }
+  }
   const PerramWertheimResult pw = perram_wertheim(a, b, warm_start);
   r.warm_start = pw.lambda;
   r.pw_scale = std::sqrt(pw.contact_function);
@@ -181,7 +199,6 @@ EllipsoidContact ellipsoid_ellipsoid_contact(const Ellipsoid& a, const Ellipsoid
       return r;
     }
   }
-  const Mat3 ma = a.covariance(), mb = b.covariance();
   const CommonNormalSolver solver{ma, mb, d};
   const Vec3 u = solver.minimise(pw.normal_guess, r.iterations);
   const Vec3 mau = ma * u, mbu = mb * u;

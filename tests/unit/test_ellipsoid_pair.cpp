@@ -205,6 +205,29 @@ TEST(EllipsoidPair, WarmStartGivesTheColdAnswer) {
   }
 }
 
+// The solve for lambda stops when its Newton step is round-off: a few iterations cold, two from
+// the last step's lambda. (It used to take the converged step for a bracket end, bisect
+// instead and run on for ~25 more iterations; 28 % of these pairs took more than 20.)
+TEST(EllipsoidPair, PerramWertheimConvergesInAFewNewtonSteps) {
+  std::mt19937 rng(8);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int most_cold = 0, most_warm = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    const Ellipsoid a{Vec3::Zero(), random_rotation(rng), Vec3(3.8, 3.4, 2.8)};
+    Ellipsoid b{(5.6 + 2.0 * u(rng)) * random_unit(rng), random_rotation(rng), Vec3(3.7, 3.3, 2.9)};
+    const PerramWertheimResult cold = perram_wertheim(a, b);
+    b.center += 1e-6 * random_unit(rng);  // the next time step
+    const PerramWertheimResult warm = perram_wertheim(a, b, cold.lambda);
+    const PerramWertheimResult again = perram_wertheim(a, b);
+    most_cold = std::max(most_cold, again.iterations);
+    most_warm = std::max(most_warm, warm.iterations);
+    EXPECT_NEAR(warm.lambda, again.lambda, 1e-13) << trial;
+    EXPECT_NEAR(warm.contact_function, again.contact_function, 1e-13 * again.contact_function) << trial;
+  }
+  EXPECT_LE(most_cold, 12);
+  EXPECT_LE(most_warm, 3);
+}
+
 TEST(EllipsoidPair, HertzRadiusFromBothCurvatures) {
   const double a = 3, b = 2, c = 1;
   // Tip to tip along x: both K = diag(a/b^2, a/c^2), so R = 1/sqrt(det(2K)) = b c / (2 a).
@@ -240,6 +263,50 @@ TEST(EllipsoidPair, RejectionAndMargin) {
   c = ellipsoid_ellipsoid_contact(a, side, 1.0);
   EXPECT_NEAR(c.overlap, -0.5, 1e-13);
   EXPECT_NEAR((c.normal - Vec3(0, 0, -1)).norm(), 0.0, 1e-12);
+}
+
+// The rejections (bounding spheres, the slab across the centre line, the PW scale) only drop
+// pairs apart by at least the margin: wherever the exact answer overlaps by more than -margin,
+// the answer with the margin is the same to the bit; elsewhere its overlap is an upper bound
+// that is <= -margin. A slab from the wrong support (the sum of the largest semi-axes, say)
+// or without the margin fails the first half.
+TEST(EllipsoidPair, MarginRejectsOnlyPairsApartByMoreThanIt) {
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int exact = 0, rejected = 0, inside_bounding_spheres = 0;
+  for (int trial = 0; trial < 800; ++trial) {
+    const Ellipsoid a{Vec3::Zero(), random_rotation(rng), Vec3(3, 2, 1)};
+    Ellipsoid b{(2.0 + 5.0 * u(rng)) * random_unit(rng), random_rotation(rng), Vec3(2.5, 1.5, 1.2)};
+    if (trial % 2 == 1) {
+      // Half of them just apart across the centre line: a slab 0 to 0.2 wide.
+      const Vec3 dir = b.center.normalized();
+      const double across = std::sqrt(dir.dot(a.covariance() * dir)) + std::sqrt(dir.dot(b.covariance() * dir));
+      b.center = (across + 0.2 * u(rng)) * dir;
+    }
+    const EllipsoidContact full = ellipsoid_ellipsoid_contact(a, b, 1e300);
+    // The reference is solved, not rejected: the closest point of B to point_a is that far.
+    if (full.overlap < 0)
+      EXPECT_NEAR(closest_point_on_ellipsoid(b, full.point_a).signed_distance, -full.overlap, 1e-9) << trial;
+    for (const double margin : {0.0, 0.1, 0.6}) {
+      const EllipsoidContact cut = ellipsoid_ellipsoid_contact(a, b, margin);
+      if (full.overlap > -margin) {
+        ++exact;
+        EXPECT_EQ(cut.overlap, full.overlap) << trial << " margin " << margin;
+        EXPECT_EQ((cut.normal - full.normal).norm(), 0.0) << trial;
+        EXPECT_EQ((cut.point - full.point).norm(), 0.0) << trial;
+        EXPECT_EQ(cut.touching, full.touching) << trial;
+      } else {
+        ++rejected;
+        if (b.center.norm() < 3 + 2.5 + margin) ++inside_bounding_spheres;
+        EXPECT_LE(cut.overlap, -margin) << trial << " margin " << margin;
+        EXPECT_GE(cut.overlap, full.overlap - 1e-12) << trial << " margin " << margin;
+        EXPECT_FALSE(cut.touching) << trial;
+      }
+    }
+  }
+  EXPECT_GT(exact, 300);
+  EXPECT_GT(rejected, 300);
+  EXPECT_GT(inside_bounding_spheres, 200);
 }
 
 TEST(EllipsoidPair, CoincidentCentresStayFinite) {
