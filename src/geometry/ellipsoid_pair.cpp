@@ -5,8 +5,6 @@
 
 #include "geometry/ellipsoid_internal.hpp"
 
-#include <Eigen/Eigenvalues>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -15,21 +13,17 @@ namespace soydem {
 
 PerramWertheimResult perram_wertheim(const Ellipsoid& a, const Ellipsoid& b, double warm_start) {
   // PW's function is affine invariant: work where A is the unit sphere at the origin, so
-  // F(l) = l (1-l) sum_i w_i^2 / (1 - l + l m_i), with (m_i, V) the eigen-decomposition of
-  // B's covariance there and w = V^T r'.
+  // F(l) = l (1-l) r'^T G(l)^-1 r', G(l) = (1-l) I + l S, with S = T T^T B's covariance there.
+  // Its derivatives come from solves with G (below), not from an eigen-decomposition of S:
+  // that took 230 ns a call from a warm start, the solves 100 ns (bench/RESULTS.md).
   const Vec3 inv_a = a.semi_axes.cwiseInverse();
   const Vec3 r = inv_a.asDiagonal() * (a.rotation.transpose() * (b.center - a.center));
   const Mat3 t = inv_a.asDiagonal() * (a.rotation.transpose() * b.rotation) *
                  b.semi_axes.asDiagonal();
-  Eigen::SelfAdjointEigenSolver<Mat3> eig;
-  eig.computeDirect(t * t.transpose());
-  const Vec3 m = eig.eigenvalues().cwiseMax(1e-300);
-  const Vec3 w = eig.eigenvectors().transpose() * r;
-  const Vec3 w2 = w.array().square();
+  const Mat3 s = t * t.transpose();
 
   PerramWertheimResult res;
-  const double w2_total = w2.sum();
-  if (!(w2_total > 0)) {  // coincident centres: F = 0, any direction; take A's thinnest axis
+  if (!(r.squaredNorm() > 0)) {  // coincident centres: F = 0, any direction; take A's thinnest axis
     int k;
     a.semi_axes.minCoeff(&k);
     res.contact_function = 0;
@@ -37,29 +31,30 @@ PerramWertheimResult perram_wertheim(const Ellipsoid& a, const Ellipsoid& b, dou
     res.normal_guess = a.rotation.col(k);
     return res;
   }
-  // dF/dl = sum w_i^2 ((1-l)^2 - m_i l^2) / D_i^2 vanishes term by term at 1/(1+sqrt(m_i)),
-  // so the root is bracketed by those; F is strictly concave (d2F/dl2 = -2 sum w_i^2 m_i/D_i^3).
-  double lo = 1.0, hi = 0.0;
-  for (int i = 0; i < 3; ++i) {
-    if (w2[i] <= 1e-30 * w2_total) continue;
-    const double li = 1.0 / (1.0 + std::sqrt(m[i]));
-    lo = std::min(lo, li);
-    hi = std::max(hi, li);
-  }
-  auto derivatives = [&](double l, double& d1, double& d2) {
-    d1 = 0;
-    d2 = 0;
-    for (int i = 0; i < 3; ++i) {
-      const double den = 1.0 - l + l * m[i];
-      d1 += w2[i] * ((1.0 - l) * (1.0 - l) - m[i] * l * l) / (den * den);
-      d2 -= 2.0 * w2[i] * m[i] / (den * den * den);
-    }
+  // G(l)^-1 v by the adjugate: G is symmetric positive definite for l in [0, 1].
+  auto solve = [&s](double l, const Vec3& v) {
+    const double p = 1.0 - l;
+    const double g00 = p + l * s(0, 0), g11 = p + l * s(1, 1), g22 = p + l * s(2, 2);
+    const double g01 = l * s(0, 1), g02 = l * s(0, 2), g12 = l * s(1, 2);
+    const double c00 = g11 * g22 - g12 * g12, c01 = g02 * g12 - g01 * g22, c02 = g01 * g12 - g02 * g11;
+    const double c11 = g00 * g22 - g02 * g02, c12 = g01 * g02 - g00 * g12, c22 = g00 * g11 - g01 * g01;
+    const double inv_det = 1.0 / (g00 * c00 + g01 * c01 + g02 * c02);
+    return Vec3(inv_det * (c00 * v.x() + c01 * v.y() + c02 * v.z()),
+                inv_det * (c01 * v.x() + c11 * v.y() + c12 * v.z()),
+                inv_det * (c02 * v.x() + c12 * v.y() + c22 * v.z()));
   };
-  double l = (warm_start > 0 && warm_start < 1) ? std::clamp(warm_start, lo, hi) : 0.5 * (lo + hi);
+  // With x = G^-1 r and y = (S - I) x: phi = r.x, phi' = -x.y, phi'' = 2 y.G^-1 y, and
+  // F = l (1-l) phi. F is strictly concave on (0, 1), F'(0) = |r|^2 > 0 and
+  // F'(1) = -r.S^-1 r < 0: safeguarded Newton on F' within that bracket.
+  double lo = 0.0, hi = 1.0;
+  double l = (warm_start > 0 && warm_start < 1) ? warm_start : 0.5;
   for (int it = 0; it < 100 && hi > lo; ++it) {
     ++res.iterations;
-    double d1, d2;
-    derivatives(l, d1, d2);
+    const Vec3 x = solve(l, r);
+    const Vec3 y = s * x - x;
+    const double phi = r.dot(x), dphi = -x.dot(y), ddphi = 2.0 * y.dot(solve(l, y));
+    const double d1 = (1.0 - 2.0 * l) * phi + l * (1.0 - l) * dphi;
+    const double d2 = -2.0 * phi + 2.0 * (1.0 - 2.0 * l) * dphi + l * (1.0 - l) * ddphi;
     if (d1 > 0) lo = l;
     else if (d1 < 0) hi = l;
     else break;
@@ -74,14 +69,8 @@ PerramWertheimResult perram_wertheim(const Ellipsoid& a, const Ellipsoid& b, dou
     if (!(next > lo && next < hi)) next = 0.5 * (lo + hi);
     l = next;
   }
-  double f = 0;
-  Vec3 n_local = Vec3::Zero();  // G^-1 r in A's unit-sphere frame
-  for (int i = 0; i < 3; ++i) {
-    const double den = 1.0 - l + l * m[i];
-    f += w2[i] / den;
-    n_local += (w[i] / den) * eig.eigenvectors().col(i);
-  }
-  res.contact_function = l * (1.0 - l) * f;
+  const Vec3 n_local = solve(l, r);  // G^-1 r in A's unit-sphere frame
+  res.contact_function = l * (1.0 - l) * r.dot(n_local);
   res.lambda = l;
   // A normal in A's scaled frame maps back with the inverse transpose of the scaling.
   res.normal_guess = (a.rotation * (inv_a.asDiagonal() * n_local)).normalized();
@@ -179,11 +168,15 @@ EllipsoidContact ellipsoid_ellipsoid_contact(const Ellipsoid& a, const Ellipsoid
   // The two planes across the centre line that touch the ellipsoids (support function
   // h(u) = c.u + sqrt(u^T M u)) leave a slab between them, and the gap is at least its width:
   // a seed beside another along its thin axis needs no Perram-Wertheim solve.
+  // These two bounds are computed, not exact: a pair rejects only when its bound clears the
+  // margin by more than round-off, so that a pair just touching is solved whichever is A (the
+  // bound of an exactly touching pair is 0 give or take 1e-16).
+  const double clear = margin + 1e-12 * reach;
   const Mat3 ma = a.covariance(), mb = b.covariance();
   if (dist > 0) {
     const Vec3 u = d / dist;
     const double slab = dist - std::sqrt(u.dot(ma * u)) - std::sqrt(u.dot(mb * u));
-    if (slab >= margin) {
+    if (slab >= clear) {
       r.overlap = -slab;
       return r;
     }
@@ -194,7 +187,7 @@ EllipsoidContact ellipsoid_ellipsoid_contact(const Ellipsoid& a, const Ellipsoid
   if (r.pw_scale > 1) {
     // mu*A contains A grown by (mu-1) a_min, so the gap is at least (mu-1)(a_min + b_min).
     const double gap_bound = (r.pw_scale - 1.0) * (a.min_semi_axis() + b.min_semi_axis());
-    if (gap_bound >= margin) {
+    if (gap_bound >= clear) {
       r.overlap = -gap_bound;
       return r;
     }
