@@ -144,6 +144,10 @@ EllipseClosestPoint closest_point_on_ellipse(double e0, double e1, const Eigen::
 
 // The surface point with outward unit normal n (the support point in direction n).
 Vec3 ellipsoid_support_point(const Ellipsoid& a, const Vec3& unit_normal);
+// The farthest that a support point in a direction across the unit axis e lies from the centre
+// along e: max over unit r with r.e = 0 of e.(ellipsoid_support_point(a, r) - center). Zero
+// when e is a principal axis. (A hole wall's contact point is such a support point.)
+double ellipsoid_support_height_across(const Ellipsoid& a, const Vec3& unit_axis);
 // Radius from the Gaussian curvature at the surface point with outward normal n:
 // 1/sqrt(K) = a b c / (n^T M n).
 double ellipsoid_gaussian_radius(const Ellipsoid& a, const Vec3& unit_normal);

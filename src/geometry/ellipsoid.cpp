@@ -28,6 +28,20 @@ Vec3 ellipsoid_support_point(const Ellipsoid& a, const Vec3& n) {
   return a.center + mn / std::sqrt(n.dot(mn));
 }
 
+double ellipsoid_support_height_across(const Ellipsoid& a, const Vec3& e) {
+  // Over unit r across e, e.(support(r) - c) = e^T M r / sqrt(r^T M r); in a basis (t1, t2)
+  // of the plane, with b = (t_i^T M e) and N = (t_i^T M t_j), Cauchy-Schwarz in the metric of N
+  // makes its largest value sqrt(b^T N^-1 b), reached at r ~ N^-1 b.
+  const Mat3 m = a.covariance();
+  Vec3 t1, t2;
+  detail::tangent_basis(e, t1, t2);
+  const Vec3 me = m * e, mt1 = m * t1, mt2 = m * t2;
+  const double b1 = t1.dot(me), b2 = t2.dot(me);
+  const double n11 = t1.dot(mt1), n12 = t1.dot(mt2), n22 = t2.dot(mt2);
+  const double det = n11 * n22 - n12 * n12;  // > 0: M is positive definite
+  return std::sqrt(std::max(0.0, (n22 * b1 * b1 - 2.0 * n12 * b1 * b2 + n11 * b2 * b2) / det));
+}
+
 double ellipsoid_gaussian_radius(const Ellipsoid& a, const Vec3& n) {
   return a.semi_axes.prod() / n.dot(a.covariance() * n);
 }

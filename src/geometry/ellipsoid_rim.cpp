@@ -157,8 +157,24 @@ void ellipsoid_cylinder_inner_contacts(const Ellipsoid& a, const Vec3& axis_poin
     return (z(t) - y).dot(dz);
   };
   const double h = 2.0 * kPi / kAngleSamples;
+  // The samples' angles from a table (the same cos(i h) and sin(i h) that slope(i * h) takes):
+  // two library calls a sample were a fifth of a screening run with ellipsoids.
+  struct SampleAngles {
+    double c[kAngleSamples], s[kAngleSamples];
+    explicit SampleAngles(double step) {
+      for (int i = 0; i < kAngleSamples; ++i) {
+        c[i] = std::cos(i * step);
+        s[i] = std::sin(i * step);
+      }
+    }
+  };
+  static const SampleAngles angles(h);
   double slopes[kAngleSamples];
-  for (int i = 0; i < kAngleSamples; ++i) slopes[i] = slope(i * h);
+  for (int i = 0; i < kAngleSamples; ++i) {
+    const Eigen::Vector2d zi(sigma[0] * angles.c[i], sigma[1] * angles.s[i]);
+    const Eigen::Vector2d dzi(-sigma[0] * angles.s[i], sigma[1] * angles.c[i]);
+    slopes[i] = (zi - y).dot(dzi);
+  }
   int found = 0;
   for (int i = 0; i < kAngleSamples; ++i) {
     const double s0 = slopes[i], s1 = slopes[(i + 1) % kAngleSamples];

@@ -37,6 +37,13 @@ void PerforatedPlateShape::ellipsoid_contacts(const Vec3& c, const Mat3& R,
     out.push_back({face.point, face.normal, face.overlap, above ? kTopFace : kBottomFace});
 
   // 2. Holes whose rim may reach the ellipsoid: lattice rows and columns in the footprint.
+  // A wall contact's point is the ellipsoid's support point in a horizontal direction, kept
+  // only within the thickness; such points lie within ellipsoid_support_height_across of the
+  // centre's height (0 for a seed lying flat). So a seed on the deck, or on others, whose such
+  // points all lie above the top face (or below the bottom one) needs no wall query, each of
+  // which samples the hole's circle 48 times. (1e-9 a: clear of round-off.)
+  const double w = ellipsoid_support_height_across(e, Vec3::UnitZ()) + 1e-9 * a;
+  const bool wall_in_reach = c.z() - w <= 0 && c.z() + w >= -t;
   thread_local std::vector<EllipsoidContact> found;
   if (hole_count_ > 0) {
     const double span = a + margin + Rh;
@@ -82,6 +89,7 @@ void PerforatedPlateShape::ellipsoid_contacts(const Vec3& c, const Mat3& R,
           }
         }
         // The wall, where the contact lies within the thickness.
+        if (!wall_in_reach) continue;
         found.clear();
         ellipsoid_cylinder_inner_contacts(e, h, Vec3::UnitZ(), Rh, margin, found);
         for (const auto& ec : found) {

@@ -71,6 +71,29 @@ TEST(EllipsoidSupport, PointIsOnSurfaceWithNormalAndMaximisesProjection) {
   }
 }
 
+// The largest height along e of a support point in a direction across e, against sampling
+// the directions: the bound holds, is reached, and is 0 about a principal axis.
+TEST(EllipsoidSupport, HeightAcrossAnAxisBoundsEverySupportPointAcrossIt) {
+  std::mt19937 rng(12);
+  for (int trial = 0; trial < 40; ++trial) {
+    const Ellipsoid e{random_unit(rng), random_rotation(rng), Vec3(3.0, 2.0, 1.0)};
+    const Vec3 axis = random_unit(rng);
+    const double w = ellipsoid_support_height_across(e, axis);
+    const Vec3 t1 = axis.unitOrthogonal(), t2 = axis.cross(t1);
+    double highest = -1e300, lowest = 1e300;
+    for (int k = 0; k < 20000; ++k) {
+      const double phi = 2 * kPi * k / 20000;
+      const double h = axis.dot(ellipsoid_support_point(e, std::cos(phi) * t1 + std::sin(phi) * t2) - e.center);
+      highest = std::max(highest, h);
+      lowest = std::min(lowest, h);
+    }
+    EXPECT_LE(highest, w * (1 + 1e-12) + 1e-15) << trial;
+    EXPECT_GE(highest, w * (1 - 1e-6)) << trial;
+    EXPECT_NEAR(lowest, -highest, 1e-6 * w + 1e-15) << trial;  // r and -r
+    EXPECT_NEAR(ellipsoid_support_height_across(e, e.rotation.col(trial % 3)), 0.0, 1e-12) << trial;
+  }
+}
+
 TEST(EllipsoidCurvature, AxisEndsAndGaussianFormula) {
   const double a = 3, b = 2, c = 1;
   Ellipsoid e{Vec3::Zero(), Mat3::Identity(), Vec3(a, b, c)};
