@@ -37,15 +37,15 @@ void PerforatedPlateShape::ellipsoid_contacts(const Vec3& c, const Mat3& R,
     out.push_back({face.point, face.normal, face.overlap, above ? kTopFace : kBottomFace});
 
   // 2. Holes whose rim may reach the ellipsoid: lattice rows and columns in the footprint.
-  // A wall contact's point is the ellipsoid's support point in a horizontal direction, kept
-  // only within the thickness; such points lie within ellipsoid_support_height_across of the
-  // centre's height (0 for a seed lying flat). So a seed on the deck, or on others, whose such
-  // points all lie above the top face (or below the bottom one) needs no wall query, each of
-  // which samples the hole's circle 48 times. (1e-9 a: clear of round-off.)
-  const double w = ellipsoid_support_height_across(e, Vec3::UnitZ()) + 1e-9 * a;
-  const bool wall_in_reach = c.z() - w <= 0 && c.z() + w >= -t;
   thread_local std::vector<EllipsoidContact> found;
   if (hole_count_ > 0) {
+    // A wall contact's point is the ellipsoid's support point in a horizontal direction, kept
+    // only within the thickness; such points lie within ellipsoid_support_height_across of the
+    // centre's height (0 for a seed lying flat). So a seed on the deck, or on others, whose such
+    // points all lie above the top face (or below the bottom one) needs no wall query, each of
+    // which samples the hole's circle 48 times. (1e-9 a: clear of round-off.)
+    const double w = ellipsoid_support_height_across(e, Vec3::UnitZ()) + 1e-9 * a;
+    const bool wall_in_reach = c.z() - w <= 0 && c.z() + w >= -t;
     const double span = a + margin + Rh;
     const long j_lo = static_cast<long>(std::floor((c.y() - span) / row_spacing_));
     const long j_hi = static_cast<long>(std::ceil((c.y() + span) / row_spacing_));
