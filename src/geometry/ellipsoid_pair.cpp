@@ -61,7 +61,7 @@ PerramWertheimResult perram_wertheim(const Ellipsoid& a, const Ellipsoid& b, dou
     double next = d2 < 0 ? l - d1 / d2 : 0.5 * (lo + hi);
     // Converged when the Newton step itself is round-off. Tested after the safeguard, as it
     // was, a converged step lands on the bracket end just moved to l and was replaced by a
-    // bisection: some 25 more iterations for a third of the pairs (bench/RESULTS.md).
+    // bisection: some 25 more iterations for nearly half of the pairs (bench/RESULTS.md).
     if (std::abs(next - l) <= 1e-15) {
       if (next > lo && next < hi) l = next;
       break;

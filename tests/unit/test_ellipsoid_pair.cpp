@@ -207,7 +207,7 @@ TEST(EllipsoidPair, WarmStartGivesTheColdAnswer) {
 
 // The solve for lambda stops when its Newton step is round-off: a few iterations cold, two from
 // the last step's lambda. (It used to take the converged step for a bracket end, bisect
-// instead and run on for ~25 more iterations; 28 % of these pairs took more than 20.)
+// instead and run on for ~25 more iterations: 45 % of such warm starts took more than 20.)
 TEST(EllipsoidPair, PerramWertheimConvergesInAFewNewtonSteps) {
   std::mt19937 rng(8);
   std::uniform_real_distribution<double> u(0.0, 1.0);
@@ -268,7 +268,7 @@ TEST(EllipsoidPair, RejectionAndMargin) {
 // The rejections (bounding spheres, the slab across the centre line, the PW scale) only drop
 // pairs apart by at least the margin: wherever the exact answer overlaps by more than -margin,
 // the answer with the margin is the same to the bit; elsewhere its overlap is an upper bound
-// that is <= -margin. A slab from the wrong support (the sum of the largest semi-axes, say)
+// that is <= -margin. A slab from the wrong extents (the smallest semi-axes, say)
 // or without the margin fails the first half.
 TEST(EllipsoidPair, MarginRejectsOnlyPairsApartByMoreThanIt) {
   std::mt19937 rng(31);
