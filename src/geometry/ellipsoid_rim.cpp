@@ -14,6 +14,20 @@ namespace {
 
 constexpr int kAngleSamples = 48;
 
+// The cosines and sines of the sampled angles, computed once (two library calls a sample were a
+// fifth of a screening run with ellipsoids); `angle(i)` is the i-th angle, written as each query
+// writes it, so the values are the ones it would compute.
+struct AngleSamples {
+  double c[kAngleSamples], s[kAngleSamples];
+  template <class Angle>
+  explicit AngleSamples(Angle angle) {
+    for (int i = 0; i < kAngleSamples; ++i) {
+      c[i] = std::cos(angle(i));
+      s[i] = std::sin(angle(i));
+    }
+  }
+};
+
 // Root of g in [lo, hi] where g(lo) and g(hi) have opposite signs (Illinois false position,
 // bisecting whenever it stalls).
 template <class G>
@@ -78,16 +92,7 @@ void ellipsoid_circle_contacts(const Ellipsoid& a, const Vec3& center, const Vec
   };
   const double mu_reject = 1.0 + std::max(margin, 0.0) / a.min_semi_axis();
   const double h = 2.0 * kPi / kAngleSamples;
-  struct AngleTable {
-    double c[kAngleSamples], s[kAngleSamples];
-    AngleTable() {
-      for (int i = 0; i < kAngleSamples; ++i) {
-        c[i] = std::cos(2.0 * kPi * i / kAngleSamples);
-        s[i] = std::sin(2.0 * kPi * i / kAngleSamples);
-      }
-    }
-  };
-  static const AngleTable table;
+  static const AngleSamples table([](int i) { return 2.0 * kPi * i / kAngleSamples; });
   double dphis[kAngleSamples];
   for (int i = 0; i < kAngleSamples; ++i) {
     const double c = table.c[i], sn = table.s[i];
@@ -151,30 +156,17 @@ void ellipsoid_cylinder_inner_contacts(const Ellipsoid& a, const Vec3& axis_poin
   const Eigen::Vector2d &sigma = sh.sigma, &y = sh.y;
   if ((y.norm() + sigma.maxCoeff()) - radius <= -margin) return;  // wholly inside, clear of the wall
   auto z = [&](double t) { return Eigen::Vector2d(sigma[0] * std::cos(t), sigma[1] * std::sin(t)); };
-  // d/dt |z - y|^2 / 2 = (z - y) . z'(t); a maximum where it goes from + to -.
-  auto slope = [&](double t) {
-    const Eigen::Vector2d dz(-sigma[0] * std::sin(t), sigma[1] * std::cos(t));
-    return (z(t) - y).dot(dz);
+  // d/dt |z - y|^2 / 2 = (z - y) . z'(t); a maximum where it goes from + to -. From cos t and
+  // sin t, which the samples take from a table.
+  auto slope_cs = [&](double c, double sn) {
+    const Eigen::Vector2d zt(sigma[0] * c, sigma[1] * sn), dz(-sigma[0] * sn, sigma[1] * c);
+    return (zt - y).dot(dz);
   };
+  auto slope = [&](double t) { return slope_cs(std::cos(t), std::sin(t)); };
   const double h = 2.0 * kPi / kAngleSamples;
-  // The samples' angles from a table (the same cos(i h) and sin(i h) that slope(i * h) takes):
-  // two library calls a sample were a fifth of a screening run with ellipsoids.
-  struct SampleAngles {
-    double c[kAngleSamples], s[kAngleSamples];
-    explicit SampleAngles(double step) {
-      for (int i = 0; i < kAngleSamples; ++i) {
-        c[i] = std::cos(i * step);
-        s[i] = std::sin(i * step);
-      }
-    }
-  };
-  static const SampleAngles angles(h);
+  static const AngleSamples angles([h](int i) { return i * h; });
   double slopes[kAngleSamples];
-  for (int i = 0; i < kAngleSamples; ++i) {
-    const Eigen::Vector2d zi(sigma[0] * angles.c[i], sigma[1] * angles.s[i]);
-    const Eigen::Vector2d dzi(-sigma[0] * angles.s[i], sigma[1] * angles.c[i]);
-    slopes[i] = (zi - y).dot(dzi);
-  }
+  for (int i = 0; i < kAngleSamples; ++i) slopes[i] = slope_cs(angles.c[i], angles.s[i]);
   int found = 0;
   for (int i = 0; i < kAngleSamples; ++i) {
     const double s0 = slopes[i], s1 = slopes[(i + 1) % kAngleSamples];
