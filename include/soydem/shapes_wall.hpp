@@ -120,6 +120,8 @@ class MeshShape : public WallShape {
   std::string name_;
   Aabb bounds_;
   std::vector<Vec3> face_normals_;
+  // The ellipsoid query's face of each triangle (zero for a sliver it treats as edges only).
+  std::vector<Vec3> ellipsoid_faces_;
   // Per triangle and local edge: the global edge id; per edge and vertex: incident triangles.
   std::vector<std::array<int, 3>> tri_edges_;
   std::vector<std::vector<int>> edge_triangles_;

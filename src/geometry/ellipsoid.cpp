@@ -270,13 +270,13 @@ EllipsoidClosestPoint closest_point_on_ellipsoid(const Ellipsoid& a, const Vec3&
   return r;
 }
 
-EllipsoidContact ellipsoid_plane_contact(const Ellipsoid& a, const Vec3& plane_point,
-                                         const Vec3& plane_normal) {
+EllipsoidContact detail::plane_contact(const Ellipsoid& a, const Mat3& covariance, const Vec3& plane_point,
+                                       const Vec3& plane_normal) {
   const double len = plane_normal.norm();
   if (!(len > 0) || !std::isfinite(len))
     throw Error("ellipsoid-plane contact: the plane normal must be a non-zero finite vector");
   const Vec3 n = plane_normal / len;
-  const Vec3 mn = a.covariance() * n;
+  const Vec3 mn = covariance * n;
   const double s2 = n.dot(mn);
   const double s = std::sqrt(s2);
   const double dist = (a.center - plane_point).dot(n);
@@ -290,6 +290,11 @@ EllipsoidContact ellipsoid_plane_contact(const Ellipsoid& a, const Vec3& plane_p
   // Wholly behind the plane: the particle is on the other side, not in contact.
   r.touching = r.overlap > 0 && dist >= -s;
   return r;
+}
+
+EllipsoidContact ellipsoid_plane_contact(const Ellipsoid& a, const Vec3& plane_point,
+                                         const Vec3& plane_normal) {
+  return detail::plane_contact(a, a.covariance(), plane_point, plane_normal);
 }
 
 EllipsoidContact ellipsoid_sphere_contact(const Ellipsoid& a, const Vec3& center, double radius) {

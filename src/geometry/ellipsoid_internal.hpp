@@ -33,6 +33,19 @@ struct Shadow {
   }
 };
 Shadow shadow_along(const Ellipsoid& a, const Vec3& axis, const Vec3& point);
+// ellipsoid_plane_contact with the ellipsoid's covariance already known (a.covariance()).
+EllipsoidContact plane_contact(const Ellipsoid& a, const Mat3& covariance, const Vec3& plane_point,
+                               const Vec3& plane_normal);
+// What ellipsoid_triangle_contact needs of a triangle's face, from its vertices alone (a mesh
+// keeps it per triangle): its unit winding normal, unless it is a sliver (no face query then).
+struct TriangleFace {
+  Vec3 unit_normal{Vec3::Zero()};
+  bool has_face = false;
+};
+TriangleFace triangle_face(const Vec3& v0, const Vec3& v1, const Vec3& v2);
+// ellipsoid_triangle_contact with the covariance and the face known: the same result.
+EllipsoidContact ellipsoid_triangle_contact(const Ellipsoid& a, const Mat3& covariance, const Vec3 (&v)[3],
+                                            const TriangleFace& face, double margin);
 // 1/sqrt(det K) of a 2x2 relative curvature tensor; infinite when K is not positive.
 double hertz_radius(const Eigen::Matrix2d& k);
 

@@ -42,21 +42,37 @@ EllipsoidContact ellipsoid_line_contact(const Ellipsoid& a, const Vec3& point,
   return r;
 }
 
-EllipsoidContact ellipsoid_triangle_contact(const Ellipsoid& a, const Vec3& v0, const Vec3& v1,
-                                            const Vec3& v2, double margin) {
-  const Vec3 v[3] = {v0, v1, v2};
+namespace detail {
+
+TriangleFace triangle_face(const Vec3& v0, const Vec3& v1, const Vec3& v2) {
   Vec3 n = (v1 - v0).cross(v2 - v0);
   const double twice_area = n.norm();
-  const double longest =
-      std::max({(v1 - v0).norm(), (v2 - v1).norm(), (v0 - v2).norm()});
+  const double longest = std::max({(v1 - v0).norm(), (v2 - v1).norm(), (v0 - v2).norm()});
+  TriangleFace f;
+  f.has_face = twice_area > 1e-12 * longest * longest;
+  if (f.has_face) f.unit_normal = n / twice_area;
+  return f;
+}
+
+EllipsoidContact ellipsoid_triangle_contact(const Ellipsoid& a, const Mat3& covariance, const Vec3 (&v)[3],
+                                            const TriangleFace& face_of, double margin) {
   EllipsoidContact best;
   best.overlap = -std::numeric_limits<double>::infinity();
 
   // Face: the deepest point of the ellipsoid towards the plane, if it projects inside.
-  if (twice_area > 1e-12 * longest * longest) {
-    n /= twice_area;
-    const Vec3 towards_centre = (a.center - v0).dot(n) < 0 ? Vec3(-n) : n;
-    const EllipsoidContact face = ellipsoid_plane_contact(a, v0, towards_centre);
+  if (face_of.has_face) {
+    const Vec3& n = face_of.unit_normal;
+    const Vec3 towards_centre = (a.center - v[0]).dot(n) < 0 ? Vec3(-n) : n;
+    const EllipsoidContact face = plane_contact(a, covariance, v[0], towards_centre);
+    // Every point of the triangle lies in the plane, so no feature of it overlaps more than the
+    // plane does (each overlap is the shortest translation that frees the ellipsoid from that
+    // feature, and the plane's frees it from all of them). Tested before the projection: the
+    // answer is the plane's either way (touching false, feature 0).
+    if (face.overlap <= -margin) {
+      best = face;
+      best.touching = false;
+      return best;
+    }
     const Vec3& x = face.point;
     bool inside = true;
     for (int i = 0; i < 3 && inside; ++i) {
@@ -68,14 +84,6 @@ EllipsoidContact ellipsoid_triangle_contact(const Ellipsoid& a, const Vec3& v0, 
       best = face;
       best.touching = face.overlap > 0;
       best.feature = 0;
-      return best;
-    }
-    // Every point of the triangle lies in the plane, so no edge or vertex overlaps more than
-    // the plane does (each overlap is the shortest translation that frees the ellipsoid from
-    // that feature, and the plane's frees it from all of them).
-    if (face.overlap <= -margin) {
-      best = face;
-      best.touching = false;
       return best;
     }
   }
@@ -121,6 +129,14 @@ EllipsoidContact ellipsoid_triangle_contact(const Ellipsoid& a, const Vec3& v0, 
     if (c.overlap > best.overlap) best = c;
   }
   return best;
+}
+
+}  // namespace detail
+
+EllipsoidContact ellipsoid_triangle_contact(const Ellipsoid& a, const Vec3& v0, const Vec3& v1,
+                                            const Vec3& v2, double margin) {
+  const Vec3 v[3] = {v0, v1, v2};
+  return detail::ellipsoid_triangle_contact(a, a.covariance(), v, detail::triangle_face(v0, v1, v2), margin);
 }
 
 }  // namespace soydem

@@ -4,6 +4,8 @@
 
 #include "soydem/ellipsoid.hpp"
 
+#include "geometry/ellipsoid_internal.hpp"
+
 #include <fmt/core.h>
 
 #include <algorithm>
@@ -55,6 +57,9 @@ MeshShape::MeshShape(SurfaceMesh mesh, std::string name)
     if (!(n.norm() > 0) || t[0] == t[1] || t[1] == t[2] || t[0] == t[2])
       throw Error(fmt::format("mesh '{}': triangle {} is degenerate (zero area)", name_, i));
     face_normals_.push_back(n.normalized());
+    const detail::TriangleFace f =
+        detail::triangle_face(mesh_.vertices[t[0]], mesh_.vertices[t[1]], mesh_.vertices[t[2]]);
+    ellipsoid_faces_.push_back(f.has_face ? f.unit_normal : Vec3::Zero());
   }
   build_topology();
   build_grid();
@@ -254,10 +259,16 @@ void MeshShape::ellipsoid_contacts(const Vec3& c, const Mat3& R, const Vec3& sem
   e.center = c;
   e.rotation = R;
   e.semi_axes = semi_axes;
+  // Once for every triangle, and each triangle's face from the constructor (the query's answer
+  // is the same; it built both anew for each triangle, a fifth of an ellipsoid piling run).
+  const Mat3 covariance = e.covariance();
   auto contact_with = [&](int tri) {
     const auto& t = mesh_.triangles[tri];
-    return ellipsoid_triangle_contact(e, mesh_.vertices[t[0]], mesh_.vertices[t[1]],
-                                      mesh_.vertices[t[2]], margin);
+    const Vec3 v[3] = {mesh_.vertices[t[0]], mesh_.vertices[t[1]], mesh_.vertices[t[2]]};
+    detail::TriangleFace face;
+    face.unit_normal = ellipsoid_faces_[tri];
+    face.has_face = face.unit_normal != Vec3::Zero();
+    return detail::ellipsoid_triangle_contact(e, covariance, v, face, margin);
   };
   // The ellipsoid's contact points come from an iterative search: "the same point" is
   // looser than for spheres but far below any feature size.

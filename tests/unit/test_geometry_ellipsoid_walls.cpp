@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -84,4 +85,54 @@ TEST(EllipsoidWalls, BoxCornerAndRectangle) {
   ASSERT_EQ(out.size(), 1u);
   EXPECT_NEAR(out[0].overlap, 0.0005, 1e-10);
   EXPECT_NEAR((out[0].normal - Vec3::UnitX()).norm(), 0, 1e-8);
+}
+
+// The mesh keeps each triangle's face and computes the ellipsoid's covariance once per query:
+// what it reports must be, to the bit, what the public triangle query answers for that triangle.
+// A bumpy triangulation, so that neighbouring faces differ, and ellipsoids near it at any angle.
+TEST(EllipsoidWalls, MeshAnswersExactlyAsItsTrianglesDo) {
+  SurfaceMesh m = jittered_square(5, 0.004, 11);
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> bump(-0.0008, 0.0008);
+  for (auto& v : m.vertices) v.z() += bump(rng);
+  const MeshShape mesh(m, "bumpy");
+  const Vec3 axes(0.0041, 0.0034, 0.0028);
+  std::uniform_real_distribution<double> u(0.002, 0.018), h(-0.002, 0.003), ang(-kPi, kPi);
+  int reported = 0, faces = 0;
+  for (int i = 0; i < 400; ++i) {
+    const Mat3 R = (Eigen::AngleAxisd(ang(rng), Vec3::UnitZ()) *
+                    Eigen::AngleAxisd(0.5 * ang(rng), Vec3(1, 0.3, 0).normalized()))
+                       .toRotationMatrix();
+    Ellipsoid e;
+    e.rotation = R;
+    e.semi_axes = axes;
+    e.center = Vec3(u(rng), u(rng), 0.0028 + h(rng));
+    const double margin = i % 2 ? 0.0 : 0.0005;
+    std::vector<WallContact> out;
+    mesh.ellipsoid_contacts(e.center, R, axes, margin, out);
+    for (const WallContact& wc : out) {
+      const auto& t = m.triangles[wc.feature / 8];
+      const EllipsoidContact ref =
+          ellipsoid_triangle_contact(e, m.vertices[t[0]], m.vertices[t[1]], m.vertices[t[2]], margin);
+      ASSERT_EQ(wc.feature % 8, ref.feature) << "sample " << i;
+      EXPECT_EQ(wc.overlap, ref.overlap) << "sample " << i;
+      EXPECT_EQ(wc.point, ref.point) << "sample " << i;
+      EXPECT_EQ(wc.normal, ref.normal) << "sample " << i;
+      ++reported;
+    }
+    // Faces are never shared: every triangle whose answer is its face within the margin is reported.
+    for (std::size_t tri = 0; tri < m.triangles.size(); ++tri) {
+      const auto& t = m.triangles[tri];
+      const EllipsoidContact ref =
+          ellipsoid_triangle_contact(e, m.vertices[t[0]], m.vertices[t[1]], m.vertices[t[2]], margin);
+      if (ref.feature != 0 || !(ref.overlap > -margin)) continue;
+      ++faces;
+      const bool found = std::any_of(out.begin(), out.end(), [&](const WallContact& wc) {
+        return wc.feature == static_cast<std::uint32_t>(tri) * 8u;
+      });
+      EXPECT_TRUE(found) << "sample " << i << ", triangle " << tri;
+    }
+  }
+  EXPECT_GT(reported, 250);
+  EXPECT_GT(faces, 150);
 }
