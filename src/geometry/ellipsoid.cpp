@@ -49,8 +49,10 @@ double ellipsoid_gaussian_radius(const Ellipsoid& a, const Vec3& n) {
 Eigen::Matrix2d ellipsoid_curvature_tensor(const Ellipsoid& a, const Vec3& n, const Vec3& t1,
                                            const Vec3& t2) {
   // Implicit surface x^T Q x = 1: II(v, v) = v^T Q v / |Q x|, and |Q x| = 1/sqrt(n^T M n).
-  const double s = std::sqrt(n.dot(a.covariance() * n));
-  const Mat3 q = a.shape_matrix();
+  return detail::curvature_tensor(a.shape_matrix(), std::sqrt(n.dot(a.covariance() * n)), t1, t2);
+}
+
+Eigen::Matrix2d detail::curvature_tensor(const Mat3& q, double s, const Vec3& t1, const Vec3& t2) {
   Eigen::Matrix2d k;
   k(0, 0) = s * t1.dot(q * t1);
   k(1, 1) = s * t2.dot(q * t2);

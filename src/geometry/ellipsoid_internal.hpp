@@ -46,6 +46,8 @@ TriangleFace triangle_face(const Vec3& v0, const Vec3& v1, const Vec3& v2);
 // ellipsoid_triangle_contact with the covariance and the face known: the same result.
 EllipsoidContact ellipsoid_triangle_contact(const Ellipsoid& a, const Mat3& covariance, const Vec3 (&v)[3],
                                             const TriangleFace& face, double margin);
+// ellipsoid_curvature_tensor from the shape matrix Q and s = sqrt(n^T M n) at the normal n.
+Eigen::Matrix2d curvature_tensor(const Mat3& q, double s, const Vec3& t1, const Vec3& t2);
 // 1/sqrt(det K) of a 2x2 relative curvature tensor; infinite when K is not positive.
 double hertz_radius(const Eigen::Matrix2d& k);
 

@@ -113,7 +113,10 @@ struct CommonNormalSolver {
       hr(0, 1) = hr(1, 0) = t1.dot(h * t2);
       // Deep overlaps can make the sphere Hessian indefinite: shift it to keep a descent step.
       const double half_tr = 0.5 * hr.trace();
-      const double rad = std::hypot(0.5 * (hr(0, 0) - hr(1, 1)), hr(0, 1));
+      // Not std::hypot: its care for overflow cost as much as the rest of the iteration (4.5 % of
+      // an ellipsoid piling run), and these entries are of the size of the seeds.
+      const double half_diff = 0.5 * (hr(0, 0) - hr(1, 1));
+      const double rad = std::sqrt(half_diff * half_diff + hr(0, 1) * hr(0, 1));
       const double min_eig = half_tr - rad;
       const double floor = 1e-3 * scale;
       if (min_eig < floor) hr += (floor - min_eig) * Eigen::Matrix2d::Identity();
@@ -203,8 +206,9 @@ EllipsoidContact ellipsoid_ellipsoid_contact(const Ellipsoid& a, const Ellipsoid
   r.point = 0.5 * (r.point_a + r.point_b);
   Vec3 t1, t2;
   detail::tangent_basis(u, t1, t2);
-  const Eigen::Matrix2d k = ellipsoid_curvature_tensor(a, u, t1, t2) +
-                            ellipsoid_curvature_tensor(b, -u, t1, t2);
+  // Each surface's curvature from what is known here (sa, sb are its s = sqrt(n^T M n)).
+  const Eigen::Matrix2d k = detail::curvature_tensor(a.shape_matrix(), sa, t1, t2) +
+                            detail::curvature_tensor(b.shape_matrix(), sb, t1, t2);
   r.radius = detail::hertz_radius(k);
   r.touching = r.overlap > 0;
   return r;
