@@ -72,10 +72,14 @@ PerramWertheimResult perram_wertheim(const Ellipsoid& a, const Ellipsoid& b,
 
 // Ellipsoid A against ellipsoid B. Pairs further apart than `margin` are rejected cheaply
 // (bounding spheres, the slab across the centre line, then the PW scale); otherwise every
-// field is exact to ~1e-12 relative.
+// field is exact to ~1e-12 relative. `last_normal`: for a pair that touched at the last step,
+// that step's `normal` (unit); the common normal is then sought from it, without the slab and
+// Perram-Wertheim (and the pair is rejected when it is apart along it by more than the margin).
+// Zero (the default) for any other pair.
 EllipsoidContact ellipsoid_ellipsoid_contact(const Ellipsoid& a, const Ellipsoid& b,
                                              double margin = 0,
-                                             double warm_start = kEllipsoidColdStart);
+                                             double warm_start = kEllipsoidColdStart,
+                                             const Vec3& last_normal = Vec3::Zero());
 
 // Ellipsoid A against a sphere B (centre, radius). Closed form up to one 1-D root.
 EllipsoidContact ellipsoid_sphere_contact(const Ellipsoid& a, const Vec3& center, double radius);

@@ -28,6 +28,11 @@ struct FoundCandidate {
   int sphere_a, sphere_b;
   double gap;  // centre distance minus the radii
 };
+// What an ellipsoid pair's contact query carries from one step to the next.
+struct EllipsoidWarmStart {
+  double lambda = -1.0;       // Perram-Wertheim's (kEllipsoidColdStart: none)
+  Vec3 normal{Vec3::Zero()};  // the common normal of the last step it was solved (zero: none)
+};
 }  // namespace detail
 
 struct SimulationSettings {
@@ -205,7 +210,7 @@ class Simulation {
     double gap;  // see cand gaps below
   };
   std::vector<CandidatePair> cand_;
-  std::vector<double> cand_warm_;           // ellipsoid pairs: Perram-Wertheim parameter of the last step (empty without ellipsoids)
+  std::vector<detail::EllipsoidWarmStart> cand_warm_;  // ellipsoid pairs: what their query keeps (empty without ellipsoids)
   // Gaps at the last neighbour build (bounding spheres for ellipsoids). Two spheres close a gap
   // by at most the sum of their displacements since then, so a candidate (or a whole group, by
   // its smallest gap) farther apart than its bodies have moved cannot touch and is not looked at.
@@ -283,8 +288,9 @@ class Simulation {
   Ellipsoid world_ellipsoid(std::size_t slot) const;
   void query_wall(std::size_t body, int sphere, const WallGroup& w, const WallShape& shape, double margin,
                   std::vector<WallContact>& out) const;
-  bool ellipsoid_contact_geometry(int body_a, int body_b, int sphere_a, int sphere_b, double& warm_start,
-                                  double& overlap, Vec3& normal, Vec3& point, double& r_eff) const;
+  bool ellipsoid_contact_geometry(int body_a, int body_b, int sphere_a, int sphere_b, bool touched_last_step,
+                                  detail::EllipsoidWarmStart& warm, double& overlap, Vec3& normal, Vec3& point,
+                                  double& r_eff) const;
   void advance_bodies(double dt);  // half kick, drift and sphere positions (dt = 0: only the last)
   bool update_motion_bounds();  // fills body_moved_/wall_moved_; true when the skin is used up
   void rebuild_neighbours();

@@ -10,6 +10,7 @@
 
 #include <fmt/core.h>
 
+#include <cmath>
 #include <concepts>
 #include <cstring>
 #include <type_traits>
@@ -19,7 +20,10 @@ namespace soydem {
 namespace {
 
 constexpr char kStateMagic[8] = {'S', 'D', 'M', 'S', 'T', 'A', 'T', 'E'};
-constexpr std::uint32_t kStateVersion = 2;
+// 3: each ellipsoid pair's last common normal after the candidate arrays. Version 2 (the cached
+// settled beds of bench/) is still read: its pairs start from Perram-Wertheim again.
+constexpr std::uint32_t kStateVersion = 3;
+constexpr std::uint32_t kOldestStateVersion = 2;
 
 // The fields of each record in file order. One list serves writing (Out, const records) and
 // reading (In), so the two directions cannot drift apart.
@@ -174,13 +178,18 @@ void Simulation::save_state(std::string& bytes) const {
   {
     // The file keeps one array per field (format unchanged).
     std::vector<int> cand_a, cand_b;
-    std::vector<double> cand_gap;
+    std::vector<double> cand_gap, cand_lambda;
+    std::vector<Vec3> cand_normal;
     for (const auto& c : cand_) {
       cand_a.push_back(c.sphere_a);
       cand_b.push_back(c.sphere_b);
       cand_gap.push_back(c.gap);
     }
-    o(cand_key_, cand_a, cand_b, cand_warm_, cand_gap);
+    for (const auto& w : cand_warm_) {
+      cand_lambda.push_back(w.lambda);
+      cand_normal.push_back(w.normal);
+    }
+    o(cand_key_, cand_a, cand_b, cand_lambda, cand_gap, cand_normal);
   }
   // The format keeps the starts of the wall contacts' (body, wall group) runs; the force pass
   // finds them itself now, so they are derived here and only checked on restore.
@@ -204,8 +213,9 @@ void Simulation::restore_state(std::string_view bytes) {
   if (std::memcmp(magic, kStateMagic, 8) != 0) throw Error("simulation state: not a soydem simulation state");
   std::uint32_t version = 0;
   in.get(version);
-  if (version != kStateVersion)
-    throw Error(fmt::format("simulation state: format version {}, this soydem reads version {}", version, kStateVersion));
+  if (version < kOldestStateVersion || version > kStateVersion)
+    throw Error(fmt::format("simulation state: format version {}, this soydem reads versions {} to {}", version,
+                            kOldestStateVersion, kStateVersion));
   auto mismatch = [](const std::string& what) {
     throw Error(fmt::format("simulation state: {} differ from this simulation's set-up (was it saved from another config?)", what));
   };
@@ -277,11 +287,17 @@ void Simulation::restore_state(std::string_view bytes) {
 
   std::vector<std::uint64_t> cand_key;
   std::vector<int> cand_a, cand_b;
-  std::vector<double> cand_warm, cand_gap;
-  in(cand_key, cand_a, cand_b, cand_warm, cand_gap);
+  std::vector<double> cand_lambda, cand_gap;
+  std::vector<Vec3> cand_normal;
+  in(cand_key, cand_a, cand_b, cand_lambda, cand_gap);
+  if (version >= 3) in(cand_normal);
+  if (version < 3) cand_normal.assign(cand_lambda.size(), Vec3::Zero());
   if (cand_a.size() != cand_key.size() || cand_b.size() != cand_key.size() ||
-      (cand_warm.size() != cand_key.size() && !cand_warm.empty()) || cand_gap.size() != cand_key.size())
+      (cand_lambda.size() != cand_key.size() && !cand_lambda.empty()) || cand_gap.size() != cand_key.size() ||
+      cand_normal.size() != cand_lambda.size())
     bad("candidate arrays");
+  for (const Vec3& n : cand_normal)
+    if (!n.allFinite() || (n != Vec3::Zero() && std::abs(n.squaredNorm() - 1.0) > 1e-9)) bad("ellipsoid pair normals");
   // Body pairs in key order, each pair's candidates distinct (in gap order, which
   // put_restored_lists_in_order() restores if a state of an older version was in key order).
   std::size_t pair_start = 0;
@@ -345,7 +361,8 @@ void Simulation::restore_state(std::string_view bytes) {
   s.cand_key_ = std::move(cand_key);
   s.cand_.resize(cand_a.size());
   for (std::size_t c = 0; c < cand_a.size(); ++c) s.cand_[c] = {cand_a[c], cand_b[c], cand_gap[c]};
-  s.cand_warm_ = std::move(cand_warm);
+  s.cand_warm_.resize(cand_lambda.size());
+  for (std::size_t c = 0; c < cand_lambda.size(); ++c) s.cand_warm_[c] = {cand_lambda[c], cand_normal[c]};
   s.wcontacts_ = std::move(wc);
   s.wall_candidates_ = std::move(wall_candidates);
   s.wall_cand_gap_ = std::move(wall_cand_gap);

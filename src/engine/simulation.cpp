@@ -839,7 +839,7 @@ void Simulation::rebuild_neighbours() {
   // history lives in the active list, keyed the same way. Without ellipsoids there are none
   // (index_contacts() below empties the array).
   if (has_ellipsoids()) {
-    std::vector<double> new_warm(new_key.size(), -1.0);
+    std::vector<detail::EllipsoidWarmStart> new_warm(new_key.size());
     std::size_t o = 0;
     for (std::size_t c = 0; c < new_key.size(); ++c) {
       const std::uint64_t pair = new_key[c] >> 16;
@@ -955,14 +955,14 @@ void Simulation::put_restored_lists_in_order() {
     wall_candidates_ = std::move(candidates);
     wall_cand_gap_ = std::move(gaps);
   }
-  std::vector<std::pair<Candidate, double>> pair_cands;  // with the warm start
+  std::vector<std::pair<Candidate, detail::EllipsoidWarmStart>> pair_cands;  // with the warm start
   for (std::size_t c0 = 0, c1 = 0; c0 < cand_key_.size(); c0 = c1) {
     c1 = c0 + 1;
     while (c1 < cand_key_.size() && (cand_key_[c1] >> 16) == (cand_key_[c0] >> 16)) ++c1;
     pair_cands.clear();
     for (std::size_t c = c0; c < c1; ++c)
       pair_cands.push_back({{cand_key_[c], cand_[c].sphere_a, cand_[c].sphere_b, cand_[c].gap},
-                            cand_warm_.empty() ? -1.0 : cand_warm_[c]});
+                            cand_warm_.empty() ? detail::EllipsoidWarmStart{} : cand_warm_[c]});
     std::sort(pair_cands.begin(), pair_cands.end(),
               [](const auto& x, const auto& y) { return candidate_order(x.first, y.first); });
     for (std::size_t c = c0; c < c1; ++c) {
@@ -978,9 +978,9 @@ void Simulation::index_contacts() {
   const std::size_t nc = cand_key_.size(), nb = bodies_.size();
   // Perram-Wertheim warm starts only where ellipsoids can meet (8 bytes a candidate otherwise unused).
   if (!has_ellipsoids())
-    std::vector<double>().swap(cand_warm_);
+    std::vector<detail::EllipsoidWarmStart>().swap(cand_warm_);
   else if (cand_warm_.size() != nc)
-    cand_warm_.assign(nc, -1.0);
+    cand_warm_.assign(nc, detail::EllipsoidWarmStart{});
   // Without known gaps every candidate is looked at.
   if (cand_.size() != nc) throw std::logic_error("candidate arrays out of step");
   if (wall_cand_gap_.size() != wall_candidates_.size())
@@ -1253,13 +1253,18 @@ void Simulation::query_wall(std::size_t body, int sphere, const WallGroup& w, co
 // ellipsoid (src/geometry/ellipsoid*); false when not touching. `warm_start` is the pair's last
 // solution, updated. Two sphere clumps take the closed form (sphere_pair_geometry; in the force
 // pass, contact_geometry on the law's lanes).
-bool Simulation::ellipsoid_contact_geometry(int body_a, int body_b, int sphere_a, int sphere_b, double& warm_start,
-                                            double& overlap, Vec3& normal, Vec3& point, double& r_eff) const {
+bool Simulation::ellipsoid_contact_geometry(int body_a, int body_b, int sphere_a, int sphere_b, bool touched_last_step,
+                                            detail::EllipsoidWarmStart& warm, double& overlap, Vec3& normal,
+                                            Vec3& point, double& r_eff) const {
   const bool ea = is_ellipsoid(body_a), eb = is_ellipsoid(body_b);
   EllipsoidContact k;
   if (ea && eb) {
-    k = ellipsoid_ellipsoid_contact(world_ellipsoid(body_a), world_ellipsoid(body_b), 0.0, warm_start);
-    warm_start = k.warm_start;
+    // Two ellipsoids' group has this one candidate, so the group's contact of the last step was
+    // this pair's, and the normal kept is that step's.
+    k = ellipsoid_ellipsoid_contact(world_ellipsoid(body_a), world_ellipsoid(body_b), 0.0, warm.lambda,
+                                    touched_last_step ? warm.normal : Vec3::Zero());
+    warm.lambda = k.warm_start;
+    warm.normal = k.normal;  // zero when the pair was rejected before the common normal
   } else if (ea) {
     k = ellipsoid_sphere_contact(world_ellipsoid(body_a), spheres_.position[sphere_b], spheres_.radius[sphere_b]);
   } else {
@@ -1518,7 +1523,7 @@ void Simulation::compute_forces(bool then_kick) {
             for (int c = c0, c1 = pair_group_start_[g + 1]; c < c1; ++c) {
               if (cand_[c].gap > moved) break;
               TouchingGeometry tg;
-              if (ellipsoid_contact_geometry(a, b, cand_[c].sphere_a, cand_[c].sphere_b, cand_warm_[c], tg.overlap,
+              if (ellipsoid_contact_geometry(a, b, cand_[c].sphere_a, cand_[c].sphere_b, was_active, cand_warm_[c], tg.overlap,
                                              tg.normal, tg.point, tg.r_eff))
                 accept(cand_[c].sphere_a, cand_[c].sphere_b, tg);
             }
@@ -1945,9 +1950,9 @@ const std::vector<ParticleContact>& Simulation::particle_contacts() const {
       sphere_pair_geometry(spheres_.position[pc.sphere_a], spheres_.position[pc.sphere_b], spheres_.radius[pc.sphere_a],
                            spheres_.radius[pc.sphere_b], tg);
     } else {
-      double warm = kEllipsoidColdStart;
-      ellipsoid_contact_geometry(pc.body_a, pc.body_b, pc.sphere_a, pc.sphere_b, warm, tg.overlap, tg.normal, tg.point,
-                                 tg.r_eff);
+      detail::EllipsoidWarmStart cold;
+      ellipsoid_contact_geometry(pc.body_a, pc.body_b, pc.sphere_a, pc.sphere_b, false, cold, tg.overlap, tg.normal,
+                                 tg.point, tg.r_eff);
     }
     pc.overlap = tg.overlap;
     pc.point = tg.point;

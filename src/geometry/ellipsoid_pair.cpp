@@ -158,7 +158,7 @@ struct CommonNormalSolver {
 }  // namespace
 
 EllipsoidContact ellipsoid_ellipsoid_contact(const Ellipsoid& a, const Ellipsoid& b, double margin,
-                                             double warm_start) {
+                                             double warm_start, const Vec3& last_normal) {
   EllipsoidContact r;
   r.warm_start = warm_start;
   const Vec3 d = b.center - a.center;
@@ -168,35 +168,51 @@ EllipsoidContact ellipsoid_ellipsoid_contact(const Ellipsoid& a, const Ellipsoid
     r.overlap = reach - dist;
     return r;
   }
-  // The two planes across the centre line that touch the ellipsoids (support function
-  // h(u) = c.u + sqrt(u^T M u)) leave a slab between them, and the gap is at least its width:
-  // a seed beside another along its thin axis needs no Perram-Wertheim solve.
-  // These two bounds are computed, not exact: a pair rejects only when its bound clears the
+  // The bounds below are computed, not exact: a pair rejects only when its bound clears the
   // margin by more than round-off, so that a pair just touching is solved whichever is A (the
   // bound of an exactly touching pair is 0 give or take 1e-16).
   const double clear = margin + 1e-12 * reach;
   const Mat3 ma = a.covariance(), mb = b.covariance();
-  if (dist > 0) {
-    const Vec3 u = d / dist;
-    const double slab = dist - std::sqrt(u.dot(ma * u)) - std::sqrt(u.dot(mb * u));
-    if (slab >= clear) {
-      r.overlap = -slab;
-      return r;
-    }
-  }
-  const PerramWertheimResult pw = perram_wertheim(a, b, warm_start);
-  r.warm_start = pw.lambda;
-  r.pw_scale = std::sqrt(pw.contact_function);
-  if (r.pw_scale > 1) {
-    // mu*A contains A grown by (mu-1) a_min, so the gap is at least (mu-1)(a_min + b_min).
-    const double gap_bound = (r.pw_scale - 1.0) * (a.min_semi_axis() + b.min_semi_axis());
-    if (gap_bound >= clear) {
-      r.overlap = -gap_bound;
-      return r;
-    }
-  }
   const CommonNormalSolver solver{ma, mb, d};
-  const Vec3 u = solver.minimise(pw.normal_guess, r.iterations);
+  Vec3 u;
+  if (last_normal != Vec3::Zero()) {
+    // A pair that touched at the last step: the common normal has moved little since, so the
+    // minimisation starts from it, without the slab and Perram-Wertheim (three quarters of the
+    // PW solves of an ellipsoid pile were for such pairs). f(u) along any direction bounds the
+    // signed overlap from above (its minimum is the overlap), so a pair apart along the old
+    // normal by more than the margin is rejected here.
+    const Vec3 u0 = -last_normal;
+    const double along = solver.value(u0);
+    if (-along >= clear) {
+      r.overlap = along;
+      return r;
+    }
+    u = solver.minimise(u0, r.iterations);
+  } else {
+    // The two planes across the centre line that touch the ellipsoids (support function
+    // h(u) = c.u + sqrt(u^T M u)) leave a slab between them, and the gap is at least its width:
+    // a seed beside another along its thin axis needs no Perram-Wertheim solve.
+    if (dist > 0) {
+      const Vec3 u = d / dist;
+      const double slab = dist - std::sqrt(u.dot(ma * u)) - std::sqrt(u.dot(mb * u));
+      if (slab >= clear) {
+        r.overlap = -slab;
+        return r;
+      }
+    }
+    const PerramWertheimResult pw = perram_wertheim(a, b, warm_start);
+    r.warm_start = pw.lambda;
+    r.pw_scale = std::sqrt(pw.contact_function);
+    if (r.pw_scale > 1) {
+      // mu*A contains A grown by (mu-1) a_min, so the gap is at least (mu-1)(a_min + b_min).
+      const double gap_bound = (r.pw_scale - 1.0) * (a.min_semi_axis() + b.min_semi_axis());
+      if (gap_bound >= clear) {
+        r.overlap = -gap_bound;
+        return r;
+      }
+    }
+    u = solver.minimise(pw.normal_guess, r.iterations);
+  }
   const Vec3 mau = ma * u, mbu = mb * u;
   const double sa = std::sqrt(u.dot(mau)), sb = std::sqrt(u.dot(mbu));
   r.overlap = -d.dot(u) + sa + sb;

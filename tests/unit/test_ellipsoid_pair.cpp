@@ -228,6 +228,68 @@ TEST(EllipsoidPair, PerramWertheimConvergesInAFewNewtonSteps) {
   EXPECT_LE(most_warm, 3);
 }
 
+// A pair that touched at the last step starts the common normal from that step's normal,
+// without Perram-Wertheim: over steps of seed-sized motion the answer is the cold one, in at
+// most a few Newton iterations; a pair moved apart is rejected along the old normal with an
+// upper bound of its signed overlap, and one apart by less than the margin is solved.
+TEST(EllipsoidPair, LastNormalGivesTheColdAnswer) {
+  std::mt19937 rng(12);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  int most = 0, steps = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const Ellipsoid a{Vec3::Zero(), random_rotation(rng), Vec3(3.8, 3.4, 2.8)};
+    Ellipsoid b{Vec3::Zero(), random_rotation(rng), Vec3(3.7, 3.3, 2.9)};
+    b = place_at_overlap(a, b, random_unit(rng), 0.1 * std::pow(10.0, -4.0 * u(rng)));
+    EllipsoidContact last = ellipsoid_ellipsoid_contact(a, b);
+    ASSERT_TRUE(last.touching);
+    for (int step = 0; step < 10 && last.touching; ++step) {
+      // A time step of a seed: 10 um and 2 mrad (the axes are mm), rolling over the other one.
+      b.center += 0.01 * random_unit(rng);
+      b.rotation = Eigen::AngleAxisd(2e-3, random_unit(rng)).toRotationMatrix() * b.rotation;
+      const EllipsoidContact cold = ellipsoid_ellipsoid_contact(a, b);
+      const EllipsoidContact next = ellipsoid_ellipsoid_contact(a, b, 0.0, last.warm_start, last.normal);
+      EXPECT_EQ(next.touching, cold.touching) << trial << " " << step;
+      if (cold.touching) {
+        EXPECT_NEAR(next.overlap, cold.overlap, 1e-12) << trial << " " << step;
+        EXPECT_NEAR((next.normal - cold.normal).norm(), 0.0, 1e-9) << trial << " " << step;
+        EXPECT_NEAR((next.point - cold.point).norm(), 0.0, 1e-9) << trial << " " << step;
+        EXPECT_NEAR(next.radius, cold.radius, 1e-9 * cold.radius) << trial << " " << step;
+        most = std::max(most, next.iterations);
+        ++steps;
+      }
+      last = next;
+    }
+  }
+  EXPECT_GT(steps, 1000);
+  EXPECT_LE(most, 4);
+
+  // Moved apart after touching: by more than the margin, an upper bound below -margin; by less,
+  // the exact (negative) overlap.
+  int rejected = 0, solved = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const Ellipsoid a{Vec3::Zero(), random_rotation(rng), Vec3(3.8, 3.4, 2.8)};
+    Ellipsoid b{Vec3::Zero(), random_rotation(rng), Vec3(3.7, 3.3, 2.9)};
+    const Vec3 dir = random_unit(rng);
+    b = place_at_overlap(a, b, dir, 0.01);
+    const EllipsoidContact touching = ellipsoid_ellipsoid_contact(a, b);
+    b.center += (0.02 + 0.3 * u(rng)) * dir;
+    b.rotation = Eigen::AngleAxisd(0.01, random_unit(rng)).toRotationMatrix() * b.rotation;
+    const double margin = 0.1;
+    const EllipsoidContact exact = ellipsoid_ellipsoid_contact(a, b, 100.0);
+    const EllipsoidContact next = ellipsoid_ellipsoid_contact(a, b, margin, touching.warm_start, touching.normal);
+    EXPECT_FALSE(next.touching);
+    EXPECT_GE(next.overlap, exact.overlap - 1e-12) << trial;  // an upper bound
+    if (exact.overlap > -margin + 1e-9) {
+      EXPECT_NEAR(next.overlap, exact.overlap, 1e-12) << trial;
+      ++solved;
+    } else if (next.overlap <= -margin) {
+      ++rejected;
+    }
+  }
+  EXPECT_GT(rejected, 100);
+  EXPECT_GT(solved, 50);
+}
+
 TEST(EllipsoidPair, HertzRadiusFromBothCurvatures) {
   const double a = 3, b = 2, c = 1;
   // Tip to tip along x: both K = diag(a/b^2, a/c^2), so R = 1/sqrt(det(2K)) = b c / (2 a).

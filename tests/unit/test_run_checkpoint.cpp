@@ -208,6 +208,28 @@ TEST(RunCheckpoint, ContactListAfterRestoreIsTheSame) {
   }
 }
 
+TEST(RunCheckpoint, EllipsoidPileContinuesBitForBitAfterARestore) {
+  // An ellipsoid pair that touched at the last step starts its common normal from that step's
+  // (ellipsoid_ellipsoid_contact's last_normal): the state keeps each pair's normal, so that the
+  // restored run solves from the same start and ends where the uninterrupted one does. The pile
+  // of the other tests, its clumps made true ellipsoids.
+  const double duration = 0.2, settled = 0.12;  // the eggs lie on each other by then
+  std::string eggs = runtest::pile_scenario(duration);
+  const std::string bean = "bean: {material: grain, spheres: [[-0.002, 0, 0, 0.004], [0.002, 0, 0, 0.0035]]}";
+  ASSERT_NE(eggs.find(bean), std::string::npos);
+  eggs.replace(eggs.find(bean), bean.size(), "bean: {model: ellipsoid, size: {L: 11 mm, W: 7.4 mm, T: 6 mm}, material: grain}");
+  Scenario a = load_scenario_text(eggs, "eggs.yaml");
+  a.sim->run_until(settled);
+  ASSERT_GE(a.sim->particle_contacts().size(), 4u);  // ellipsoid pairs touching at the restore
+  Scenario b = load_scenario_text(eggs, "eggs.yaml");
+  const std::string bytes = a.sim->save_state();
+  b.sim->restore_state(bytes);
+  EXPECT_TRUE(b.sim->save_state() == bytes);  // (not EXPECT_EQ: it would print the bytes)
+  a.sim->run_until(duration);
+  b.sim->run_until(duration);
+  expect_bit_identical(final_state(*a.sim), final_state(*b.sim));
+}
+
 TEST(RunCheckpoint, RollingSpringsOfAnEpsdStateAreNotReportedUnderARollingLawWithoutThem) {
   // An EPSD state's rolling springs restored into a simulation whose rolling law keeps none
   // (CDT): the engine reuses its contact records from two steps before and does not write that
