@@ -87,54 +87,79 @@ struct CommonNormalSolver {
   const Mat3& mb;
   const Vec3& d;
 
-  double value(const Vec3& u) const {
-    return -d.dot(u) + std::sqrt(u.dot(ma * u)) + std::sqrt(u.dot(mb * u));
+  // What the iteration needs at a unit u: M_A u, M_B u, their support scales and f(u).
+  struct At {
+    Vec3 mau, mbu;
+    double sa, sb, f;
+  };
+  At at(const Vec3& u) const {
+    At p;
+    p.mau = ma * u;
+    p.mbu = mb * u;
+    p.sa = std::sqrt(u.dot(p.mau));
+    p.sb = std::sqrt(u.dot(p.mbu));
+    p.f = -d.dot(u) + p.sa + p.sb;
+    return p;
   }
 
-  // Riemannian Newton on the unit sphere with a backtracking line search.
-  Vec3 minimise(Vec3 u, int& iterations) const {
+  // Riemannian Newton on the unit sphere with a backtracking line search. `p` is at(u) on entry
+  // and at(the result) on return: each point's products and roots are computed once (the line
+  // search's serve the next iteration and the caller).
+  Vec3 minimise(Vec3 u, At& p, int& iterations) const {
     const double scale = std::sqrt(ma.trace()) + std::sqrt(mb.trace()) + d.norm();
-    double f = value(u);
+    const double tolerance2 = (1e-14 * scale) * (1e-14 * scale);
     iterations = 0;
     for (int it = 0; it < 60; ++it) {
-      const Vec3 mau = ma * u, mbu = mb * u;
-      const double sa = std::sqrt(u.dot(mau)), sb = std::sqrt(u.dot(mbu));
-      const Vec3 ga = mau / sa, gb = mbu / sb;
+      const double ia = 1.0 / p.sa, ib = 1.0 / p.sb;
+      const Vec3 ga = ia * p.mau, gb = ib * p.mbu;
       const Vec3 g = -d + ga + gb;
       Vec3 t1, t2;
       detail::tangent_basis(u, t1, t2);
-      const Eigen::Vector2d gr(t1.dot(g), t2.dot(g));
-      if (gr.norm() <= 1e-14 * scale) break;
-      const Mat3 h = (ma - ga * ga.transpose()) / sa + (mb - gb * gb.transpose()) / sb;
+      const double g1 = t1.dot(g), g2 = t2.dot(g);
+      const double gr2 = g1 * g1 + g2 * g2;
+      if (gr2 <= tolerance2) break;
+      // The Hessian across u: t_i^T [(M_A - g_a g_a^T)/s_a + (M_B - g_b g_b^T)/s_b] t_j - u.g d_ij,
+      // without forming the 3x3 matrix.
+      const Vec3 ma1 = ma * t1, ma2 = ma * t2, mb1 = mb * t1, mb2 = mb * t2;
+      const double a1 = ga.dot(t1), a2 = ga.dot(t2), b1 = gb.dot(t1), b2 = gb.dot(t2);
       const double ug = u.dot(g);
-      Eigen::Matrix2d hr;
-      hr(0, 0) = t1.dot(h * t1) - ug;
-      hr(1, 1) = t2.dot(h * t2) - ug;
-      hr(0, 1) = hr(1, 0) = t1.dot(h * t2);
+      double h11 = (t1.dot(ma1) - a1 * a1) * ia + (t1.dot(mb1) - b1 * b1) * ib - ug;
+      double h22 = (t2.dot(ma2) - a2 * a2) * ia + (t2.dot(mb2) - b2 * b2) * ib - ug;
+      const double h12 = (t1.dot(ma2) - a1 * a2) * ia + (t1.dot(mb2) - b1 * b2) * ib;
       // Deep overlaps can make the sphere Hessian indefinite: shift it to keep a descent step.
-      const double half_tr = 0.5 * hr.trace();
+      const double half_tr = 0.5 * (h11 + h22);
       // Not std::hypot: its care for overflow cost as much as the rest of the iteration (4.5 % of
       // an ellipsoid piling run), and these entries are of the size of the seeds.
-      const double half_diff = 0.5 * (hr(0, 0) - hr(1, 1));
-      const double rad = std::sqrt(half_diff * half_diff + hr(0, 1) * hr(0, 1));
+      const double half_diff = 0.5 * (h11 - h22);
+      const double rad = std::sqrt(half_diff * half_diff + h12 * h12);
       const double min_eig = half_tr - rad;
       const double floor = 1e-3 * scale;
-      if (min_eig < floor) hr += (floor - min_eig) * Eigen::Matrix2d::Identity();
-      Eigen::Vector2d step = -hr.ldlt().solve(gr);
+      if (min_eig < floor) {
+        h11 += floor - min_eig;
+        h22 += floor - min_eig;
+      }
+      // The 2x2 solve by its inverse (positive definite: the determinant is at least floor^2).
+      const double inv_det = 1.0 / (h11 * h22 - h12 * h12);
+      double s1 = -(h22 * g1 - h12 * g2) * inv_det, s2 = -(h11 * g2 - h12 * g1) * inv_det;
       const double max_angle = 0.5;
-      if (step.norm() > max_angle) step *= max_angle / step.norm();
-      const double slope = gr.dot(step);
+      const double step_norm = std::sqrt(s1 * s1 + s2 * s2);
+      if (step_norm > max_angle) {
+        s1 *= max_angle / step_norm;
+        s2 *= max_angle / step_norm;
+      }
+      const Vec3 step = s1 * t1 + s2 * t2;
+      const double slope = g1 * s1 + g2 * s2;
       double alpha = 1.0;
       bool accepted = false;
       Vec3 u_new = u;
-      double f_new = f;
+      At p_new = p;
       // A predicted decrease below f's round-off cannot be line-searched: near the minimum
       // the (positive definite) Newton step is taken as it is.
       const bool roundoff_regime = -slope <= 1e-13 * scale;
       for (int ls = 0; ls < 40; ++ls) {
-        u_new = (u + alpha * (step[0] * t1 + step[1] * t2)).normalized();
-        f_new = value(u_new);
-        if (roundoff_regime || f_new <= f + 1e-4 * alpha * slope) {
+        u_new = (u + alpha * step).normalized();
+        p_new = at(u_new);
+        if (roundoff_regime || p_new.f <= p.f + 1e-4 * alpha * slope) {
           accepted = true;
           break;
         }
@@ -143,12 +168,15 @@ struct CommonNormalSolver {
       ++iterations;
       if (!accepted) {
         // Only round-off is left: take the Newton step if the gradient is already tiny.
-        if (gr.norm() <= 1e-8 * scale) u = (u + step[0] * t1 + step[1] * t2).normalized();
+        if (gr2 <= 1e12 * tolerance2) {
+          u = (u + step).normalized();
+          p = at(u);
+        }
         break;
       }
-      const bool small_step = alpha * step.norm() <= 1e-15;
+      const bool small_step = alpha * std::min(step_norm, max_angle) <= 1e-15;
       u = u_new;
-      f = f_new;
+      p = p_new;
       if (small_step) break;
     }
     return u;
@@ -175,19 +203,20 @@ EllipsoidContact ellipsoid_ellipsoid_contact(const Ellipsoid& a, const Ellipsoid
   const Mat3 ma = a.covariance(), mb = b.covariance();
   const CommonNormalSolver solver{ma, mb, d};
   Vec3 u;
+  CommonNormalSolver::At at_u;
   if (last_normal != Vec3::Zero()) {
     // A pair that touched at the last step: the common normal has moved little since, so the
     // minimisation starts from it, without the slab and Perram-Wertheim (three quarters of the
     // PW solves of an ellipsoid pile were for such pairs). f(u) along any direction bounds the
     // signed overlap from above (its minimum is the overlap), so a pair apart along the old
     // normal by more than the margin is rejected here.
-    const Vec3 u0 = -last_normal;
-    const double along = solver.value(u0);
-    if (-along >= clear) {
-      r.overlap = along;
+    u = -last_normal;
+    at_u = solver.at(u);
+    if (-at_u.f >= clear) {
+      r.overlap = at_u.f;
       return r;
     }
-    u = solver.minimise(u0, r.iterations);
+    u = solver.minimise(u, at_u, r.iterations);
   } else {
     // The two planes across the centre line that touch the ellipsoids (support function
     // h(u) = c.u + sqrt(u^T M u)) leave a slab between them, and the gap is at least its width:
@@ -211,11 +240,14 @@ EllipsoidContact ellipsoid_ellipsoid_contact(const Ellipsoid& a, const Ellipsoid
         return r;
       }
     }
-    u = solver.minimise(pw.normal_guess, r.iterations);
+    u = pw.normal_guess;
+    at_u = solver.at(u);
+    u = solver.minimise(u, at_u, r.iterations);
   }
-  const Vec3 mau = ma * u, mbu = mb * u;
-  const double sa = std::sqrt(u.dot(mau)), sb = std::sqrt(u.dot(mbu));
-  r.overlap = -d.dot(u) + sa + sb;
+  const Vec3& mau = at_u.mau;
+  const Vec3& mbu = at_u.mbu;
+  const double sa = at_u.sa, sb = at_u.sb;
+  r.overlap = at_u.f;
   r.normal = -u;
   r.point_a = a.center + mau / sa;
   r.point_b = b.center - mbu / sb;
