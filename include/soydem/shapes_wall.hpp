@@ -181,7 +181,8 @@ class RectangleShape : public WallShape {
 // (BoxShape::XMin | ...). Where two existing walls meet the edge is an inner corner and has
 // no edge contact; a wall edge next to a missing wall is a rounded rim.
 // Feature ids: wall w (0 x-, 1 x+, 2 y-, 3 y+, 4 z-, 5 z+) * 16 + the rectangle feature
-// (front = inside).
+// (front = inside). Ellipsoids: wall w's face 16 w; an edge or corner, kMeshFeatures + the id
+// in the box's triangle mesh (surface()).
 class BoxShape : public WallShape {
  public:
   enum Face : unsigned {
@@ -196,13 +197,15 @@ class BoxShape : public WallShape {
   BoxShape(const Vec3& lo, const Vec3& hi, unsigned faces = All);
   void sphere_contacts(const Vec3& c, double r, double margin,
                        std::vector<WallContact>& out) const override;
-  // Ellipsoids: as the triangle mesh of the existing walls (features are mesh ids).
+  // Ellipsoids: the faces directly for a seed inside the box whose deepest point towards each
+  // wall it reaches lies on that wall; otherwise as the triangle mesh of the existing walls.
   void ellipsoid_contacts(const Vec3& c, const Mat3& R, const Vec3& semi_axes, double margin,
                           std::vector<WallContact>& out) const override;
   Aabb bounds() const override;
   std::string describe() const override;
   SurfaceMesh surface(double extent) const override;
   unsigned faces() const { return faces_; }
+  static constexpr std::uint32_t kMeshFeatures = 128;  // above every wall's ids
 
  private:
   Vec3 lo_, hi_;

@@ -29,9 +29,9 @@ struct AngleSamples {
 };
 
 // Root of g in [lo, hi] where g(lo) and g(hi) have opposite signs (Illinois false position,
-// bisecting whenever it stalls).
+// bisecting whenever it stalls), to an interval of `tolerance`.
 template <class G>
-double bracketed_root(const G& g, double lo, double glo, double hi, double ghi) {
+double bracketed_root(const G& g, double lo, double glo, double hi, double ghi, double tolerance = 1e-14) {
   int side = 0;
   for (int it = 0; it < 60; ++it) {
     double x = (glo * hi - ghi * lo) / (glo - ghi);
@@ -47,7 +47,7 @@ double bracketed_root(const G& g, double lo, double glo, double hi, double ghi) 
       if (side == 1) glo *= 0.5;
       side = 1;
     }
-    if (hi - lo <= 1e-14) break;
+    if (hi - lo <= tolerance) break;
   }
   return 0.5 * (lo + hi);
 }
@@ -60,12 +60,16 @@ void ellipsoid_circle_contacts(const Ellipsoid& a, const Vec3& center, const Vec
   const Vec3 n = axis.normalized();
   const Vec3 u = (e1 - e1.dot(n) * n).normalized();
   const Vec3 v = n.cross(u);
-  auto at = [&](double t) { return Vec3(center + radius * (std::cos(t) * u + std::sin(t) * v)); };
+  auto at_cs = [&](double c, double s) { return Vec3(center + radius * (c * u + s * v)); };
+  auto at = [&](double t) { return at_cs(std::cos(t), std::sin(t)); };
   // d/dt of the signed distance is the outward normal at the closest point dotted with x'(t).
+  // The cosine and sine once for both (written twice they were two library calls: with errno
+  // they are not pure to the compiler).
   auto slope = [&](double t, EllipsoidClosestPoint* cp_out = nullptr) {
-    const EllipsoidClosestPoint cp = closest_point_on_ellipsoid(a, at(t));
+    const double c = std::cos(t), s = std::sin(t);
+    const EllipsoidClosestPoint cp = closest_point_on_ellipsoid(a, at_cs(c, s));
     if (cp_out) *cp_out = cp;
-    return cp.normal.dot(radius * (-std::sin(t) * u + std::cos(t) * v));
+    return cp.normal.dot(radius * (-s * u + c * v));
   };
   // Far from the whole circle: nothing to do (cheap bound through the bounding sphere).
   const Vec3 rel = a.center - center;
@@ -84,26 +88,32 @@ void ellipsoid_circle_contacts(const Ellipsoid& a, const Vec3& center, const Vec
   const double uu = pu.squaredNorm(), vv = pv.squaredNorm(), uv = pu.dot(pv);
   const double k0 = p.squaredNorm() + 0.5 * (uu + vv), k1 = 2 * p.dot(pu), k2 = 2 * p.dot(pv);
   const double k3 = 0.5 * (uu - vv), k4 = uv;
-  auto phi = [&](double t) {
-    return k0 + k1 * std::cos(t) + k2 * std::sin(t) + k3 * std::cos(2 * t) + k4 * std::sin(2 * t);
+  // Both from cos t and sin t alone (cos 2t = c^2 - s^2, sin 2t = 2 c s), as the samples below
+  // take them: the refinement's calls of dphi were four library calls each, a fifth of a
+  // screening run with ellipsoids.
+  auto phi_cs = [&](double c, double sn) {
+    return k0 + k1 * c + k2 * sn + k3 * (c * c - sn * sn) + 2 * k4 * sn * c;
   };
-  auto dphi = [&](double t) {
-    return -k1 * std::sin(t) + k2 * std::cos(t) - 2 * k3 * std::sin(2 * t) + 2 * k4 * std::cos(2 * t);
+  auto dphi_cs = [&](double c, double sn) {
+    return -k1 * sn + k2 * c - 4 * k3 * sn * c + 2 * k4 * (c * c - sn * sn);
   };
+  auto phi = [&](double t) { return phi_cs(std::cos(t), std::sin(t)); };
+  auto dphi = [&](double t) { return dphi_cs(std::cos(t), std::sin(t)); };
   const double mu_reject = 1.0 + std::max(margin, 0.0) / a.min_semi_axis();
   const double h = 2.0 * kPi / kAngleSamples;
   static const AngleSamples table([](int i) { return 2.0 * kPi * i / kAngleSamples; });
   double dphis[kAngleSamples];
   for (int i = 0; i < kAngleSamples; ++i) {
-    const double c = table.c[i], sn = table.s[i];
-    dphis[i] = -k1 * sn + k2 * c - 4 * k3 * sn * c + 2 * k4 * (c * c - sn * sn);
+    dphis[i] = dphi_cs(table.c[i], table.s[i]);
   }
   int found = 0;
   double previous_t = -1e300;
   for (int i = 0; i < kAngleSamples; ++i) {
     const double d0 = dphis[i], d1 = dphis[(i + 1) % kAngleSamples];
     if (!(d0 < 0 && d1 >= 0)) continue;  // a minimum of phi lies in [t_i, t_i+1]
-    const double tc = d1 == 0 ? (i + 1) * h : bracketed_root(dphi, i * h, d0, (i + 1) * h, d1);
+    const double tc = d1 == 0 ? (i + 1) * h : bracketed_root(dphi, i * h, d0, (i + 1) * h, d1, 1e-9);
+    // (tc only starts the exact stage below and bounds phi's minimum: 1e-9 rad off, phi(tc) is
+    // above it by ~1e-18 of its curvature.)
     if (std::sqrt(std::max(phi(tc), 0.0)) >= mu_reject) continue;
     // Exact stage: the nearby minimum of the true signed distance. March from tc downhill
     // until its slope changes sign, then solve for the root of the slope.

@@ -3,6 +3,8 @@
 
 #include "soydem/ellipsoid.hpp"
 
+#include "geometry/ellipsoid_internal.hpp"
+
 #include <fmt/core.h>
 
 #include <algorithm>
@@ -164,7 +166,50 @@ BoxShape::BoxShape(const Vec3& lo, const Vec3& hi, unsigned faces)
 
 void BoxShape::ellipsoid_contacts(const Vec3& c, const Mat3& R, const Vec3& semi_axes,
                                   double margin, std::vector<WallContact>& out) const {
+  const double reach = semi_axes.maxCoeff() + margin;
+  const bool inside = (c.array() > lo_.array()).all() && (c.array() < hi_.array()).all();
+  if (inside && (c.array() > lo_.array() + reach).all() && (c.array() < hi_.array() - reach).all()) return;
+  // A seed inside the box whose deepest point towards each wall it may reach lies on that wall's
+  // rectangle touches the faces alone: the walls' shared edges are inner corners (concave), and a
+  // face's diagonal and its rims, in its plane, overlap less than the face. Those face contacts
+  // are taken here, each wall's plane once (the mesh queried both triangles of a face and solved
+  // the diagonal between them: the bulk of a box's ellipsoid queries). Anything else (outside,
+  // or a deepest point beyond a wall's edge: a corner, a rim) is the mesh's query.
+  const std::size_t first = out.size();
+  if (inside) {
+    Ellipsoid e;
+    e.center = c;
+    e.rotation = R;
+    e.semi_axes = semi_axes;
+    const Mat3 covariance = e.covariance();
+    bool faces_only = true;
+    for (int k = 0; k < wall_count_ && faces_only; ++k) {
+      const int w = wall_ids_[k];
+      if (std::abs(c[w / 2] - plane_[w]) >= reach) continue;
+      const detail::RectGeometry& g = walls_[w];
+      const EllipsoidContact pc = detail::plane_contact(e, covariance, g.center, g.n);  // n points inside
+      if (!(pc.overlap > -margin)) continue;
+      const Vec3 rel = pc.point - g.center;
+      faces_only = std::abs(rel.dot(g.u)) <= g.hu && std::abs(rel.dot(g.v)) <= g.hv;
+      if (faces_only) out.push_back({pc.point, pc.normal, pc.overlap, static_cast<std::uint32_t>(16 * w)});
+    }
+    if (faces_only) return;
+    out.resize(first);
+  }
+  // The mesh's face ids become the walls' (so that a contact keeps its history when the query
+  // goes from one path to the other); its edges and vertices keep theirs, above the walls' range.
   mesh_->ellipsoid_contacts(c, R, semi_axes, margin, out);
+  for (std::size_t q = first; q < out.size(); ++q) {
+    const std::uint32_t tri = out[q].feature / 8, k = out[q].feature % 8;
+    out[q].feature = k == 0 ? static_cast<std::uint32_t>(16 * wall_ids_[tri / 2]) : kMeshFeatures + out[q].feature;
+  }
+  // A deepest point on a face's diagonal is in both its triangles: one contact.
+  for (std::size_t q = first + 1; q < out.size(); ++q)
+    for (std::size_t r = first; r < q; ++r)
+      if (out[r].feature == out[q].feature) {
+        out.erase(out.begin() + static_cast<std::ptrdiff_t>(q--));
+        break;
+      }
 }
 
 void BoxShape::sphere_contacts(const Vec3& c, double r, double margin,

@@ -136,3 +136,57 @@ TEST(EllipsoidWalls, MeshAnswersExactlyAsItsTrianglesDo) {
   EXPECT_GT(reported, 250);
   EXPECT_GT(faces, 150);
 }
+
+// BoxShape answers a seed inside it from its walls' planes when every deepest point lies on its
+// wall, and from its triangle mesh otherwise: either way what the mesh of its walls answers
+// (face ids mapped to the walls'), for seeds at any angle near faces, edges, corners and the
+// rim of an open top, inside and outside.
+TEST(EllipsoidWalls, BoxAnswersAsTheMeshOfItsWalls) {
+  const Vec3 axes(0.0038, 0.0034, 0.0028);
+  int faces_only = 0, checked = 0;
+  for (unsigned faces : {unsigned{BoxShape::All}, unsigned{BoxShape::All & ~BoxShape::ZMax}}) {
+    const BoxShape box(Vec3(0, 0, 0), Vec3(0.03, 0.02, 0.025), faces);
+    const MeshShape mesh(box.surface(0), "box walls");
+    std::vector<int> wall_of_triangle;
+    for (int w = 0; w < 6; ++w)
+      if (faces & (1u << w)) wall_of_triangle.insert(wall_of_triangle.end(), {w, w});
+    std::mt19937_64 rng(faces);
+    std::uniform_real_distribution<double> u(-0.004, 0.034), ang(-kPi, kPi);
+    for (int i = 0; i < 3000; ++i) {
+      const Mat3 R = (Eigen::AngleAxisd(ang(rng), Vec3::UnitZ()) *
+                      Eigen::AngleAxisd(0.5 * ang(rng), Vec3(1, 0.4, 0.2).normalized()))
+                         .toRotationMatrix();
+      const Vec3 c(u(rng), u(rng) * 0.7, u(rng) * 0.8);
+      const double margin = i % 3 == 0 ? 0.0005 : 0.0;
+      std::vector<WallContact> got, want;
+      box.ellipsoid_contacts(c, R, axes, margin, got);
+      mesh.ellipsoid_contacts(c, R, axes, margin, want);
+      for (WallContact& wc : want) {
+        const std::uint32_t tri = wc.feature / 8;
+        wc.feature = wc.feature % 8 == 0 ? 16u * static_cast<std::uint32_t>(wall_of_triangle[tri])
+                                         : BoxShape::kMeshFeatures + wc.feature;
+      }
+      // A deepest point on a face's diagonal: the mesh reports it from both triangles.
+      for (std::size_t q = 1; q < want.size(); ++q)
+        for (std::size_t r = 0; r < q; ++r)
+          if (want[r].feature == want[q].feature) {
+            want.erase(want.begin() + static_cast<std::ptrdiff_t>(q--));
+            break;
+          }
+      ASSERT_EQ(got.size(), want.size()) << "sample " << i << " faces " << faces;
+      bool all_faces = !got.empty();
+      for (const WallContact& w : want) {
+        const auto it = std::find_if(got.begin(), got.end(), [&](const WallContact& g) { return g.feature == w.feature; });
+        ASSERT_NE(it, got.end()) << "sample " << i << ", feature " << w.feature;
+        EXPECT_NEAR(it->overlap, w.overlap, 1e-12) << "sample " << i;
+        EXPECT_NEAR((it->point - w.point).norm(), 0.0, 1e-12) << "sample " << i;
+        EXPECT_NEAR((it->normal - w.normal).norm(), 0.0, 1e-12) << "sample " << i;
+        all_faces = all_faces && w.feature < BoxShape::kMeshFeatures;
+        ++checked;
+      }
+      faces_only += all_faces;
+    }
+  }
+  EXPECT_GT(checked, 1500);
+  EXPECT_GT(faces_only, 800);
+}
