@@ -68,6 +68,29 @@ static void BM_PairWarm(benchmark::State& state) {
 }
 BENCHMARK(BM_PairWarm);
 
+// A pair in contact at the last step, moved by a time step's 10 um since: its last normal passed
+// (the engine's case for touching pairs), so no Perram-Wertheim solve.
+static void BM_PairLastNormal(benchmark::State& state) {
+  auto pairs = make_pairs(256);
+  std::vector<Vec3> normal(pairs.size());
+  std::vector<double> lambda(pairs.size());
+  std::mt19937 rng(2);
+  std::normal_distribution<double> g(0.0, 1.0);
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    const EllipsoidContact c = ellipsoid_ellipsoid_contact(pairs[k].first, pairs[k].second);
+    normal[k] = c.normal;
+    lambda[k] = c.warm_start;
+    pairs[k].second.center += 1e-5 * Vec3(g(rng), g(rng), g(rng)).normalized();
+  }
+  std::size_t i = 0;
+  for (auto _ : state) {
+    const std::size_t k = i++ % pairs.size();
+    benchmark::DoNotOptimize(
+        ellipsoid_ellipsoid_contact(pairs[k].first, pairs[k].second, 0.0, lambda[k], normal[k]));
+  }
+}
+BENCHMARK(BM_PairLastNormal);
+
 static void BM_PairRejectedByPw(benchmark::State& state) {
   auto pairs = make_pairs(256);
   for (auto& p : pairs) p.second.center *= 1.15;  // inside the bounding spheres, apart

@@ -176,7 +176,7 @@ void Simulation::save_state(std::string& bytes) const {
   // and not read back).
   o(bodies_, spheres_, particle_contacts());
   {
-    // The file keeps one array per field (format unchanged).
+    // The file keeps one array per field (format 3 added the normals after the gaps).
     std::vector<int> cand_a, cand_b;
     std::vector<double> cand_gap, cand_lambda;
     std::vector<Vec3> cand_normal;

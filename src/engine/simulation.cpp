@@ -976,7 +976,7 @@ void Simulation::put_restored_lists_in_order() {
 
 void Simulation::index_contacts() {
   const std::size_t nc = cand_key_.size(), nb = bodies_.size();
-  // Perram-Wertheim warm starts only where ellipsoids can meet (8 bytes a candidate otherwise unused).
+  // Ellipsoid warm starts only where ellipsoids can meet (32 bytes a candidate otherwise unused).
   if (!has_ellipsoids())
     std::vector<detail::EllipsoidWarmStart>().swap(cand_warm_);
   else if (cand_warm_.size() != nc)
@@ -1250,8 +1250,9 @@ void Simulation::query_wall(std::size_t body, int sphere, const WallGroup& w, co
 }
 
 // Overlap, normal (from b to a), contact point and Hertz radius of one candidate pair with an
-// ellipsoid (src/geometry/ellipsoid*); false when not touching. `warm_start` is the pair's last
-// solution, updated. Two sphere clumps take the closed form (sphere_pair_geometry; in the force
+// ellipsoid (src/geometry/ellipsoid*); false when not touching. `warm` is what the pair's last
+// solve left (Perram-Wertheim's lambda, the common normal), updated; its normal is used only when
+// the pair `touched_last_step`. Two sphere clumps take the closed form (sphere_pair_geometry; in the force
 // pass, contact_geometry on the law's lanes).
 bool Simulation::ellipsoid_contact_geometry(int body_a, int body_b, int sphere_a, int sphere_b, bool touched_last_step,
                                             detail::EllipsoidWarmStart& warm, double& overlap, Vec3& normal,
