@@ -154,7 +154,7 @@ Eigen::Vector2d closest_ellipse_first_quadrant(double e0, double e1, double y0, 
   return {e0, 0.0};
 }
 
-Vec3 closest_ellipsoid_first_octant(const double e[3], const double y[3]) {
+Vec3 closest_ellipsoid_first_octant(const double e[3], const double y[3], double* root_hint) {
   // Eberly, sec. 3: e0 >= e1 >= e2 > 0, y_i >= 0.
   if (y[2] > 0) {
     if (y[1] > 0) {
@@ -169,8 +169,11 @@ Vec3 closest_ellipsoid_first_octant(const double e[3], const double y[3]) {
         const double lo = g < 0 ? z2 - 1.0 : 0.0;
         const double hi =
             g < 0 ? 0.0 : std::sqrt(numer[0] * numer[0] + numer[1] * numer[1] + z2 * z2) - 1.0;
-        const double s = solve_secular(numer, shift, 3, lo, hi, 0.0);
-          const auto x = finish_closest<3>({r0, r1, 1.0}, {y[0], y[1], y[2]}, {e[0], e[1], e[2]}, s);
+        // From the hint when there is one (a query next to the last one), else from 0.
+        const double start = root_hint && std::isfinite(*root_hint) ? *root_hint : 0.0;
+        const double s = solve_secular(numer, shift, 3, lo, hi, start);
+        if (root_hint) *root_hint = s;
+        const auto x = finish_closest<3>({r0, r1, 1.0}, {y[0], y[1], y[2]}, {e[0], e[1], e[2]}, s);
         return {x[0], x[1], x[2]};
       }
       const Eigen::Vector2d x = closest_ellipse_first_quadrant(e[1], e[2], y[1], y[2]);
@@ -194,7 +197,7 @@ Vec3 closest_ellipsoid_first_octant(const double e[3], const double y[3]) {
 }
 
 void closest_point_local(const Vec3& semi_axes, const Vec3& y, Vec3& closest, Vec3& normal,
-                         double& signed_distance) {
+                         double& signed_distance, double* root_hint) {
   // Sort the axes in decreasing order and reflect into the first octant.
   std::array<int, 3> order{0, 1, 2};
   std::sort(order.begin(), order.end(),
@@ -204,7 +207,7 @@ void closest_point_local(const Vec3& semi_axes, const Vec3& y, Vec3& closest, Ve
     e[k] = semi_axes[order[k]];
     ya[k] = std::abs(y[order[k]]);
   }
-  const Vec3 x = closest_ellipsoid_first_octant(e, ya);
+  const Vec3 x = closest_ellipsoid_first_octant(e, ya, root_hint);
   double inside = -1.0;
   for (int k = 0; k < 3; ++k) {
     const int i = order[k];
@@ -263,10 +266,14 @@ EllipseClosestPoint closest_point_on_ellipse(double e0, double e1, const Eigen::
 }
 
 EllipsoidClosestPoint closest_point_on_ellipsoid(const Ellipsoid& a, const Vec3& p) {
+  return detail::closest_point_on_ellipsoid(a, p, nullptr);
+}
+
+EllipsoidClosestPoint detail::closest_point_on_ellipsoid(const Ellipsoid& a, const Vec3& p, double* root_hint) {
   const Vec3 y = a.rotation.transpose() * (p - a.center);
   Vec3 x, n;
   EllipsoidClosestPoint r;
-  detail::closest_point_local(a.semi_axes, y, x, n, r.signed_distance);
+  detail::closest_point_local(a.semi_axes, y, x, n, r.signed_distance, root_hint);
   r.point = a.center + a.rotation * x;
   r.normal = a.rotation * n;
   return r;

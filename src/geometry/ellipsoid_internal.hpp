@@ -12,10 +12,15 @@ double solve_secular(const double* numer, const double* shift, int k, double lo,
                      double start);
 // Eberly's closest point in the first quadrant / octant, semi-axes sorted decreasing.
 Eigen::Vector2d closest_ellipse_first_quadrant(double e0, double e1, double y0, double y1);
-Vec3 closest_ellipsoid_first_octant(const double e[3], const double y[3]);
+// `root_hint` (may be null): in, the secular root of a nearby query to start from (NaN: none);
+// out, this query's root when it solved one (the general case).
+Vec3 closest_ellipsoid_first_octant(const double e[3], const double y[3], double* root_hint = nullptr);
 // Closest point on the axis-aligned ellipsoid with the given semi-axes to y (local frame).
 void closest_point_local(const Vec3& semi_axes, const Vec3& y, Vec3& closest, Vec3& normal,
-                         double& signed_distance);
+                         double& signed_distance, double* root_hint = nullptr);
+// closest_point_on_ellipsoid, with root_hint as above (a search along a curve: each point starts
+// from the last one's root, two or three Newton steps instead of six or more).
+EllipsoidClosestPoint closest_point_on_ellipsoid(const Ellipsoid& a, const Vec3& p, double* root_hint);
 // Any orthonormal tangent basis of the plane orthogonal to the unit vector n.
 void tangent_basis(const Vec3& n, Vec3& t1, Vec3& t2);
 // The ellipsoid's shadow seen along the unit vector `axis`: the ellipse with covariance P M P

@@ -7,6 +7,7 @@
 #include "geometry/ellipsoid_internal.hpp"
 
 #include <cmath>
+#include <limits>
 
 namespace soydem {
 
@@ -65,9 +66,12 @@ void ellipsoid_circle_contacts(const Ellipsoid& a, const Vec3& center, const Vec
   // d/dt of the signed distance is the outward normal at the closest point dotted with x'(t).
   // The cosine and sine once for both (written twice they were two library calls: with errno
   // they are not pure to the compiler).
+  // Each minimum's search starts its closest-point roots from the one before (points a little
+  // apart along the circle).
+  double root_hint = std::numeric_limits<double>::quiet_NaN();
   auto slope = [&](double t, EllipsoidClosestPoint* cp_out = nullptr) {
     const double c = std::cos(t), s = std::sin(t);
-    const EllipsoidClosestPoint cp = closest_point_on_ellipsoid(a, at_cs(c, s));
+    const EllipsoidClosestPoint cp = detail::closest_point_on_ellipsoid(a, at_cs(c, s), &root_hint);
     if (cp_out) *cp_out = cp;
     return cp.normal.dot(radius * (-s * u + c * v));
   };
@@ -117,6 +121,7 @@ void ellipsoid_circle_contacts(const Ellipsoid& a, const Vec3& center, const Vec
     if (std::sqrt(std::max(phi(tc), 0.0)) >= mu_reject) continue;
     // Exact stage: the nearby minimum of the true signed distance. March from tc downhill
     // until its slope changes sign, then solve for the root of the slope.
+    root_hint = std::numeric_limits<double>::quiet_NaN();
     double t0 = tc, s0 = slope(t0);
     const double dir = s0 > 0 ? -1.0 : 1.0;
     const double step = 0.05;

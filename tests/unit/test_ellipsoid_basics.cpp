@@ -2,11 +2,14 @@
 #include "soydem/ellipsoid.hpp"
 #include "soydem/shapes.hpp"
 
+#include "geometry/ellipsoid_internal.hpp"
+
 #include "unit/ellipsoid_test_support.hpp"
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 #include <random>
 
 using namespace soydem;
@@ -158,6 +161,34 @@ TEST(EllipsoidClosestPoint, RandomPointsInsideAndOutside) {
     const double off = (trial % 2 ? 1 : -1) * 1e-4 * (1 + trial);
     check_closest(e, ellipsoid_support_point(e, n) + off * n, 1e-9);
   }
+}
+
+// A search along a curve (a hole's rim) starts each closest-point root from the last query's:
+// the answer must be the one without the hint, whatever the hint (a neighbour's, one from the
+// other side of the surface, a wild one).
+TEST(EllipsoidClosestPoint, RootHintChangesNothingButTheStart) {
+  std::mt19937 rng(31);
+  std::uniform_real_distribution<double> u(-4.0, 4.0), wild(-1.0, 50.0);
+  int hinted = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const Ellipsoid e{Vec3(0.1, -0.2, 0.3), random_rotation(rng), Vec3(3.8, 3.4, 2.8)};
+    const Vec3 p(u(rng), u(rng), u(rng));
+    double hint = std::numeric_limits<double>::quiet_NaN();
+    detail::closest_point_on_ellipsoid(e, p, &hint);  // the root of p, now the hint
+    const Vec3 step = 1e-3 * Vec3(u(rng), u(rng), u(rng));
+    for (const Vec3& q : {Vec3(p + step), Vec3(p + 100.0 * step), Vec3(-p)}) {
+      for (double start : {hint, wild(rng)}) {
+        double h = start;
+        const EllipsoidClosestPoint with = detail::closest_point_on_ellipsoid(e, q, &h);
+        const EllipsoidClosestPoint without = closest_point_on_ellipsoid(e, q);
+        EXPECT_NEAR((with.point - without.point).norm(), 0.0, 1e-13) << trial;
+        EXPECT_NEAR(with.signed_distance, without.signed_distance, 1e-13) << trial;
+        EXPECT_NEAR((with.normal - without.normal).norm(), 0.0, 1e-12) << trial;
+        hinted += std::isfinite(h);
+      }
+    }
+  }
+  EXPECT_GT(hinted, 2000);
 }
 
 TEST(EllipsoidClosestPoint, DegenerateQueriesOnAxesAndPlanes) {
