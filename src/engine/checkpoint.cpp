@@ -290,8 +290,10 @@ void Simulation::restore_state(std::string_view bytes) {
   std::vector<double> cand_lambda, cand_gap;
   std::vector<Vec3> cand_normal;
   in(cand_key, cand_a, cand_b, cand_lambda, cand_gap);
-  if (version >= 3) in(cand_normal);
-  if (version < 3) cand_normal.assign(cand_lambda.size(), Vec3::Zero());
+  if (version >= 3)
+    in(cand_normal);
+  else
+    cand_normal.assign(cand_lambda.size(), Vec3::Zero());  // format 2: no normals kept
   if (cand_a.size() != cand_key.size() || cand_b.size() != cand_key.size() ||
       (cand_lambda.size() != cand_key.size() && !cand_lambda.empty()) || cand_gap.size() != cand_key.size() ||
       cand_normal.size() != cand_lambda.size())

@@ -202,33 +202,28 @@ EllipsoidContact ellipsoid_ellipsoid_contact(const Ellipsoid& a, const Ellipsoid
   const double clear = margin + 1e-12 * reach;
   const Mat3 ma = a.covariance(), mb = b.covariance();
   const CommonNormalSolver solver{ma, mb, d};
+  // f(u) along any unit direction bounds the signed overlap from above (its minimum over the
+  // directions is the overlap): -f(u) is the width of the slab between the two planes normal to
+  // u that touch the ellipsoids, and a pair apart along u by more than the margin is rejected.
+  auto rejected_along = [&](const CommonNormalSolver::At& along) {
+    if (!(-along.f >= clear)) return false;
+    r.overlap = along.f;
+    return true;
+  };
   Vec3 u;
   CommonNormalSolver::At at_u;
   if (last_normal != Vec3::Zero()) {
     // A pair that touched at the last step: the common normal has moved little since, so the
-    // minimisation starts from it, without the slab and Perram-Wertheim (three quarters of the
-    // PW solves of an ellipsoid pile were for such pairs). f(u) along any direction bounds the
-    // signed overlap from above (its minimum is the overlap), so a pair apart along the old
-    // normal by more than the margin is rejected here.
+    // minimisation starts from it, without the centre line's slab and Perram-Wertheim (three
+    // quarters of the PW solves of an ellipsoid pile were for such pairs).
     u = -last_normal;
     at_u = solver.at(u);
-    if (-at_u.f >= clear) {
-      r.overlap = at_u.f;
-      return r;
-    }
+    if (rejected_along(at_u)) return r;
     u = solver.minimise(u, at_u, r.iterations);
   } else {
-    // The two planes across the centre line that touch the ellipsoids (support function
-    // h(u) = c.u + sqrt(u^T M u)) leave a slab between them, and the gap is at least its width:
-    // a seed beside another along its thin axis needs no Perram-Wertheim solve.
-    if (dist > 0) {
-      const Vec3 u = d / dist;
-      const double slab = dist - std::sqrt(u.dot(ma * u)) - std::sqrt(u.dot(mb * u));
-      if (slab >= clear) {
-        r.overlap = -slab;
-        return r;
-      }
-    }
+    // The slab across the centre line: a seed beside another along its thin axis needs no
+    // Perram-Wertheim solve.
+    if (dist > 0 && rejected_along(solver.at(d / dist))) return r;
     const PerramWertheimResult pw = perram_wertheim(a, b, warm_start);
     r.warm_start = pw.lambda;
     r.pw_scale = std::sqrt(pw.contact_function);
