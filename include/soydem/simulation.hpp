@@ -180,6 +180,7 @@ class Simulation {
   SimulationSettings settings_;
   MaterialTable materials_;
   std::vector<BodyTemplate> templates_;
+  bool any_ellipsoid_template_ = false;  // has_ellipsoids()
   std::vector<WallGroup> walls_;
   BodyArrays bodies_;
   SphereArrays spheres_;

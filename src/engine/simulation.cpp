@@ -185,6 +185,7 @@ int Simulation::add_template(BodyTemplate t) {
     throw Error(fmt::format("template '{}': an ellipsoid needs three positive semi-axes", t.name));
   if (t.material < 0 || t.material >= materials_.size())
     throw Error(fmt::format("template '{}': material index {} is not defined", t.name, t.material));
+  any_ellipsoid_template_ = any_ellipsoid_template_ || t.kind == ShapeKind::Ellipsoid;
   templates_.push_back(std::move(t));
   prepared_ = false;
   return static_cast<int>(templates_.size()) - 1;
@@ -1220,10 +1221,9 @@ void dispatch_laws(const ContactModelChoice& c, Fn&& fn) {
 
 }  // namespace
 
-bool Simulation::has_ellipsoids() const {
-  return std::any_of(templates_.begin(), templates_.end(),
-                     [](const BodyTemplate& t) { return t.kind == ShapeKind::Ellipsoid; });
-}
+// A flag kept by add_template: the rigs make a template per seed, and a scan of them at every
+// step (the body pass asks) was 0.45 % of a full-scale screening run.
+bool Simulation::has_ellipsoids() const { return any_ellipsoid_template_; }
 
 bool Simulation::is_ellipsoid(std::size_t slot) const {
   return templates_[bodies_.template_index[slot]].kind == ShapeKind::Ellipsoid;
