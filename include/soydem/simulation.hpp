@@ -256,6 +256,9 @@ class Simulation {
     int first = -1, last = -1;  // a body's first and last group (-1: none)
   };
   std::vector<GroupSpan> body_group_span_;
+  // The largest body b of groups 0..g: the bodies whose groups can lie on both sides of a range
+  // boundary B are from group B's body a to this figure at B - 1 (bodies are a < b).
+  std::vector<int> group_reach_b_;
   ThreadSplit group_split_;                 // the force pass's ranges of groups
   ThreadSplit body_split_;                  // advance_bodies' ranges of bodies (in batches of four)
   std::vector<Vec3> omega_;                 // world angular velocity of each body, this step

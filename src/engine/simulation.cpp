@@ -1064,6 +1064,9 @@ void Simulation::index_contacts() {
     const int q0 = body_group_start_[i], q1 = body_group_start_[i + 1];
     body_group_span_[i] = q1 > q0 ? GroupSpan{body_group_list_[q0] >> 1, body_group_list_[q1 - 1] >> 1} : GroupSpan{};
   }
+  group_reach_b_.resize(ng);
+  for (std::size_t g = 0, reach_b = 0; g < ng; ++g)
+    group_reach_b_[g] = static_cast<int>(reach_b = std::max<std::size_t>(reach_b, groups_[g].body_b));
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1598,29 +1601,30 @@ void Simulation::compute_forces(bool then_kick) {
           ta_sum += Lanes::vec(lanes.torque_a, l);
           tb_sum += Lanes::vec(lanes.torque_b, l);
           if (slot + 1 < new_start[g + 1]) return;  // the group goes on
-          // Straight into the sums of the bodies whose groups are all this thread's: they get
+          // Straight into the sums of the bodies whose first group is this thread's: they get
           // their groups' totals in group order, the order of a body's group list, so the bits
-          // are those of summing that list afterwards (which the rest get below), on any thread
-          // count. That separate pass cost 8-11 % of a dense step, all in its own loop overhead.
+          // are those of summing that list afterwards, on any thread count. That separate pass
+          // cost 8-11 % of a dense step, all in its own loop overhead. A body with groups in a
+          // later thread's range too gets those after the barrier below, added on in order.
           const int ga = groups_[g].body_a, gb = groups_[g].body_b;
           // One thread's range holds every group: no span to look up (body b's is a scattered load;
           // +1.2 % on one thread, 2026-12-24).
           const GroupSpan& span_a = body_group_span_[ga];
-          const bool a_here = team == 1 || (span_a.first >= g_begin && span_a.last < g_end);
+          const bool a_here = team == 1 || span_a.first >= g_begin;
           if (a_here) {
             bodies_.force[ga] += f_sum;
             bodies_.torque[ga] += ta_sum;
           }
           const GroupSpan& span_b = body_group_span_[gb];
-          const bool b_here = team == 1 || (span_b.first >= g_begin && span_b.last < g_end);
+          const bool b_here = team == 1 || span_b.first >= g_begin;
           if (b_here) {
             bodies_.force[gb] -= f_sum;
             bodies_.torque[gb] += tb_sum;
           }
-          // The rest (a body with groups on another thread's range too) are summed from the group's
-          // totals after the barrier. Stored only for them: on one thread none, and the totals of
-          // every touching group were 72 bytes a group written at every step (3 MB at 16 000
-          // clumps) that nothing read.
+          // The rest (a group in a body's range after its first thread's) are added from the
+          // group's totals after the barrier. Stored only for them: on one thread none, and the
+          // totals of every touching group were 72 bytes a group written at every step (3 MB at
+          // 16 000 clumps) that nothing read.
           if (!a_here || !b_here) group_totals_[new_start[g]] = {f_sum, ta_sum, tb_sum};
           f_sum = ta_sum = tb_sum = Vec3::Zero();
         };
@@ -1835,39 +1839,54 @@ void Simulation::compute_forces(bool then_kick) {
           for (int u = 0; u < team; ++u) total += chunk_size[u];
           wcontacts_next_.resize(total);  // the elements are overwritten below, not cleared first
         }  // implicit barrier: the particle pass's group totals are all written too
-        // Bodies with groups on two threads' ranges (near a boundary) get their sums here, from
-        // the other thread's group totals too, before their wall contacts: the particle pass
-        // needs no barrier after its laws, and the wall queries begin while the other thread's
-        // laws go on.
+        // Bodies with groups on two threads' ranges (near a boundary) get the rest of their sums
+        // here, before their wall contacts: the groups after their first thread's range, added on
+        // in group order to what that thread's law pass added (gravity and its groups; so the
+        // order of the sum is that of one thread). The particle pass needs no barrier after its
+        // laws, and the wall queries begin while the other thread's laws go on. (Summed here from
+        // all of a body's groups' totals, most of them written by the other core, after a scan of
+        // all of the thread's bodies, this took 6-10 us of a 510 us two-thread step; now 3-5.)
         if (team > 1) {
           // The ranges' bounds once: a division per body and bound (share_begin) made this loop the
           // second thread's longest wait at the step's end. Kept per thread (no allocation a step).
           static thread_local std::vector<int> range_at;
           range_at.resize(static_cast<std::size_t>(team) + 1);
           for (int t = 0; t <= team; ++t) range_at[static_cast<std::size_t>(t)] = range_begin(t);
-          for (int i = body_begin; i < body_end; ++i) {
-            const GroupSpan& span = body_group_span_[i];
-            if (span.first < 0) continue;
-            std::size_t t = 0;
-            while (range_at[t + 1] <= span.first) ++t;
-            if (span.last < range_at[t + 1]) continue;  // summed in the law pass
-            Vec3 f = bodies_.mass[i] * gravity, torque = Vec3::Zero();
-            for (int q = body_group_start_[i]; q < body_group_start_[i + 1]; ++q) {
-              const int e = body_group_list_[q];
-              const int grp = e >> 1;
-              const int slot = new_start[grp];
-              if (new_start[grp + 1] == slot) continue;  // nothing touches
-              const GroupTotals& tot = group_totals_[slot];
-              if ((e & 1) == 0) {
-                f += tot.force;
-                torque += tot.torque_a;
-              } else {
-                f -= tot.force;
-                torque += tot.torque_b;
+          // Only the bodies in the window of each range boundary can straddle it (group_reach_b_),
+          // not all of the thread's ~2000.
+          int scanned_to = body_begin;
+          for (int t = 1; t < team; ++t) {
+            const int bound = range_at[static_cast<std::size_t>(t)];
+            if (bound <= 0 || bound >= ngroups) continue;
+            const int window_end = std::min(body_end, group_reach_b_[bound - 1] + 1);
+            for (int i = std::max(scanned_to, groups_[bound].body_a); i < window_end; ++i) {
+              const GroupSpan& span = body_group_span_[i];
+              if (span.first < 0) continue;
+              std::size_t first_thread = 0;
+              while (range_at[first_thread + 1] <= span.first) ++first_thread;
+              const int first_thread_end = range_at[first_thread + 1];
+              if (span.last < first_thread_end) continue;  // summed in the law pass
+              Vec3 f = bodies_.force[i], torque = bodies_.torque[i];
+              int q = body_group_start_[i];
+              while ((body_group_list_[q] >> 1) < first_thread_end) ++q;  // the list is in group order
+              for (; q < body_group_start_[i + 1]; ++q) {
+                const int e = body_group_list_[q];
+                const int grp = e >> 1;
+                const int slot = new_start[grp];
+                if (new_start[grp + 1] == slot) continue;  // nothing touches
+                const GroupTotals& tot = group_totals_[slot];
+                if ((e & 1) == 0) {
+                  f += tot.force;
+                  torque += tot.torque_a;
+                } else {
+                  f -= tot.force;
+                  torque += tot.torque_b;
+                }
               }
+              bodies_.force[i] = f;
+              bodies_.torque[i] = torque;
             }
-            bodies_.force[i] = f;
-            bodies_.torque[i] = torque;
+            scanned_to = std::max(scanned_to, window_end);
           }
         }
         // Each thread copies its own contacts into the joined list, in thread order: when the
