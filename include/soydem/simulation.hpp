@@ -298,6 +298,7 @@ class Simulation {
   bool has_ellipsoids() const;  // any template is an ellipsoid
   bool is_ellipsoid(std::size_t slot) const;
   Ellipsoid world_ellipsoid(std::size_t slot) const;
+  Ellipsoid world_ellipsoid(std::size_t slot, const Mat3& rotation) const;  // rotation: the body's, known
   void query_wall(std::size_t body, int sphere, const WallGroup& w, const WallShape& shape, double margin,
                   std::vector<WallContact>& out) const;
   // in_force_pass: the bodies' matrices of this step's advance_bodies (ellipsoid_matrices_,

@@ -486,10 +486,8 @@ void Simulation::advance_bodies(double dt) {
     }
     body_rotation_[i] = r;
     if (with_ellipsoids && is_ellipsoid(i)) {
-      Ellipsoid e;  // through Ellipsoid's own functions: the same bits as the queries' own
-      e.center = bodies_.position[i];
-      e.rotation = r;
-      e.semi_axes = templates_[bodies_.template_index[i]].semi_axes;
+      // Through Ellipsoid's own functions: the same bits as the queries' own.
+      const Ellipsoid e = world_ellipsoid(i, r);
       ellipsoid_matrices_[i] = {e.covariance(), e.shape_matrix(), e};
     }
     const Vec3 omega = r * bodies_.inv_inertia[i].cwiseProduct(bodies_.angular_momentum_body[i]);
@@ -1233,9 +1231,13 @@ bool Simulation::is_ellipsoid(std::size_t slot) const {
 }
 
 Ellipsoid Simulation::world_ellipsoid(std::size_t slot) const {
+  return world_ellipsoid(slot, bodies_.orientation[slot].toRotationMatrix());
+}
+
+Ellipsoid Simulation::world_ellipsoid(std::size_t slot, const Mat3& rotation) const {
   Ellipsoid e;
   e.center = bodies_.position[slot];
-  e.rotation = bodies_.orientation[slot].toRotationMatrix();
+  e.rotation = rotation;
   e.semi_axes = templates_[bodies_.template_index[slot]].semi_axes;
   return e;
 }
