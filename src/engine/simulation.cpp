@@ -1292,11 +1292,11 @@ bool Simulation::ellipsoid_contact_geometry(int body_a, int body_b, int sphere_a
     }
     warm.lambda = k.warm_start;
     warm.normal = k.normal;  // zero when the pair was rejected before the common normal
-  } else if (ea) {
-    k = ellipsoid_sphere_contact(world_ellipsoid(body_a), spheres_.position[sphere_b], spheres_.radius[sphere_b]);
   } else {
-    k = ellipsoid_sphere_contact(world_ellipsoid(body_b), spheres_.position[sphere_a], spheres_.radius[sphere_a]);
-    k.normal = -k.normal;  // the query's A is our b
+    const int body = ea ? body_a : body_b, sphere = ea ? sphere_b : sphere_a;
+    k = ellipsoid_sphere_contact(in_force_pass ? ellipsoid_matrices_[body].world : world_ellipsoid(body),
+                                 spheres_.position[sphere], spheres_.radius[sphere]);
+    if (!ea) k.normal = -k.normal;  // the query's A is our b
   }
   if (!k.touching || !(k.overlap > 0)) return false;
   overlap = k.overlap;

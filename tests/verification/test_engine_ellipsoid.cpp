@@ -1,6 +1,6 @@
 // True ellipsoid particles in the engine: a = b = c reproduces spheres, normal impacts keep
 // the input restitution in several orientations, a tilted ellipsoid settles on its flattest side,
-// a spinning seed's contact follows its rotation.
+// a spinning seed's contact with another seed or a sphere follows its rotation.
 #include "soydem/ellipsoid.hpp"
 #include "soydem/shapes.hpp"
 #include "soydem/shapes_wall.hpp"
@@ -230,6 +230,43 @@ TEST(EngineEllipsoid, ContactOfASpinningSeedFollowsItsRotation) {
                                        : ellipsoid_ellipsoid_contact(world(b), world(a));
     if (!(k.overlap > 1e-7)) continue;  // the last steps: a ratio of two vanishing numbers
     const double ratio = contacts[0].force.dot(k.normal) / (std::sqrt(k.radius) * std::pow(k.overlap, 1.5));
+    lo = std::min(lo, ratio);
+    hi = std::max(hi, ratio);
+    ++steps_in_contact;
+    turned = st.sim->angular_velocity(sa).norm() * 1e-8 * steps_in_contact;
+  }
+  ASSERT_GT(steps_in_contact, 500);
+  EXPECT_GT(turned, 0.01);  // rad: the seed turned while pressed
+  EXPECT_LT(hi / lo - 1, 1e-6) << lo << " .. " << hi;
+}
+
+// The same with a single sphere against the spinning seed: the force pass's ellipsoid-sphere
+// contact takes the seed's pose of this step too.
+TEST(EngineEllipsoid, ContactOfASpinningSeedWithASphereFollowsItsRotation) {
+  const Vec3 semi(3.8e-3, 3.4e-3, 2.785e-3);
+  const double r = 3.3e-3;
+  Rig st = make(1.0, 0.0, 1e-8, Vec3::Zero());
+  const int t = ellipsoid_template(*st.sim, st.mat, 2 * semi.x(), 2 * semi.y(), 2 * semi.z());
+  const int ts = st.sim->add_template(make_sphere_template("s", r, 1213, st.mat));
+  const Quat yaw(Eigen::AngleAxisd(0.5, Vec3::UnitZ()));
+  const Vec3 extent = (yaw.toRotationMatrix() * semi.asDiagonal()).rowwise().norm();
+  const std::int64_t a = st.sim->add_body(t, Vec3::Zero(), yaw, Vec3::Zero(), Vec3(0, 0, 600));
+  const std::int64_t b = st.sim->add_body(ts, Vec3(extent.x() + r - 2e-5, 0, 0), Quat::Identity());
+  double lo = 1e300, hi = 0, turned = 0;
+  int steps_in_contact = 0;
+  for (int i = 0; i < 20000; ++i) {
+    st.sim->step();
+    const auto& contacts = st.sim->particle_contacts();
+    if (contacts.empty()) {
+      if (steps_in_contact > 0) break;
+      continue;
+    }
+    ASSERT_EQ(contacts.size(), 1u);
+    const std::size_t sa = st.sim->slot_of(a), sb = st.sim->slot_of(b);
+    const Ellipsoid seed{st.sim->bodies().position[sa], st.sim->bodies().orientation[sa].toRotationMatrix(), semi};
+    const EllipsoidContact k = ellipsoid_sphere_contact(seed, st.sim->bodies().position[sb], r);
+    if (!(k.overlap > 1e-7)) continue;  // the last steps: a ratio of two vanishing numbers
+    const double ratio = std::abs(contacts[0].force.dot(k.normal)) / (std::sqrt(k.radius) * std::pow(k.overlap, 1.5));
     lo = std::min(lo, ratio);
     hi = std::max(hi, ratio);
     ++steps_in_contact;
