@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include <functional>
+
 using namespace soydem;
 using namespace soydem::testing;
 
@@ -197,61 +199,25 @@ TEST(EngineEllipsoid, EllipsoidsAddedToARunningSphereSimulationCollideAsInAFresh
   EXPECT_LT(fresh.v_out.x(), 0.0);  // a rebound
 }
 
+namespace {
+
 // The force pass takes each ellipsoid's covariance and shape matrix from its step's body pass.
 // Without damping and friction the normal force is K sqrt(R) overlap^1.5 with one constant K;
 // so with R and the overlap from an independent query of the bodies' poses after each step, the
-// ratio stays constant while one seed spins against the other (its extent along the line of
-// centres changes by about half the overlap during the contact).
-TEST(EngineEllipsoid, ContactOfASpinningSeedFollowsItsRotation) {
-  const Vec3 semi(3.8e-3, 3.4e-3, 2.785e-3);
+// ratio stays constant while a seed spins against another body (its extent along the line of
+// centres changes by about half the overlap during the contact). The seed (semi-axes `semi`,
+// yawed 0.5 rad, 600 rad/s about z) is pressed 20 um into a body of template `other` whose
+// extent along x is `other_reach`; `query(seed, slot of the other)` is the independent query.
+template <class Query>
+void expect_constant_hertz_ratio_while_spinning(const Vec3& semi, double other_reach,
+                                                 const std::function<int(Rig&, int)>& other, Query query) {
   Rig st = make(1.0, 0.0, 1e-8, Vec3::Zero());
   const int t = ellipsoid_template(*st.sim, st.mat, 2 * semi.x(), 2 * semi.y(), 2 * semi.z());
+  const int t_other = other(st, t);
   const Quat yaw(Eigen::AngleAxisd(0.5, Vec3::UnitZ()));
   const Vec3 extent = (yaw.toRotationMatrix() * semi.asDiagonal()).rowwise().norm();
   const std::int64_t a = st.sim->add_body(t, Vec3::Zero(), yaw, Vec3::Zero(), Vec3(0, 0, 600));
-  const std::int64_t b = st.sim->add_body(t, Vec3(extent.x() + semi.x() - 2e-5, 0, 0), Quat::Identity());
-  auto world = [&](std::int64_t id) {
-    const std::size_t s = st.sim->slot_of(id);
-    return Ellipsoid{st.sim->bodies().position[s], st.sim->bodies().orientation[s].toRotationMatrix(), semi};
-  };
-  double lo = 1e300, hi = 0, turned = 0;
-  int steps_in_contact = 0;
-  for (int i = 0; i < 20000; ++i) {
-    st.sim->step();
-    const auto& contacts = st.sim->particle_contacts();
-    if (contacts.empty()) {
-      if (steps_in_contact > 0) break;
-      continue;
-    }
-    ASSERT_EQ(contacts.size(), 1u);
-    const std::size_t sa = st.sim->slot_of(a);
-    const bool a_first = contacts[0].body_a == static_cast<int>(sa);
-    const EllipsoidContact k = a_first ? ellipsoid_ellipsoid_contact(world(a), world(b))
-                                       : ellipsoid_ellipsoid_contact(world(b), world(a));
-    if (!(k.overlap > 1e-7)) continue;  // the last steps: a ratio of two vanishing numbers
-    const double ratio = contacts[0].force.dot(k.normal) / (std::sqrt(k.radius) * std::pow(k.overlap, 1.5));
-    lo = std::min(lo, ratio);
-    hi = std::max(hi, ratio);
-    ++steps_in_contact;
-    turned = st.sim->angular_velocity(sa).norm() * 1e-8 * steps_in_contact;
-  }
-  ASSERT_GT(steps_in_contact, 500);
-  EXPECT_GT(turned, 0.01);  // rad: the seed turned while pressed
-  EXPECT_LT(hi / lo - 1, 1e-6) << lo << " .. " << hi;
-}
-
-// The same with a single sphere against the spinning seed: the force pass's ellipsoid-sphere
-// contact takes the seed's pose of this step too.
-TEST(EngineEllipsoid, ContactOfASpinningSeedWithASphereFollowsItsRotation) {
-  const Vec3 semi(3.8e-3, 3.4e-3, 2.785e-3);
-  const double r = 3.3e-3;
-  Rig st = make(1.0, 0.0, 1e-8, Vec3::Zero());
-  const int t = ellipsoid_template(*st.sim, st.mat, 2 * semi.x(), 2 * semi.y(), 2 * semi.z());
-  const int ts = st.sim->add_template(make_sphere_template("s", r, 1213, st.mat));
-  const Quat yaw(Eigen::AngleAxisd(0.5, Vec3::UnitZ()));
-  const Vec3 extent = (yaw.toRotationMatrix() * semi.asDiagonal()).rowwise().norm();
-  const std::int64_t a = st.sim->add_body(t, Vec3::Zero(), yaw, Vec3::Zero(), Vec3(0, 0, 600));
-  const std::int64_t b = st.sim->add_body(ts, Vec3(extent.x() + r - 2e-5, 0, 0), Quat::Identity());
+  const std::int64_t b = st.sim->add_body(t_other, Vec3(extent.x() + other_reach - 2e-5, 0, 0), Quat::Identity());
   double lo = 1e300, hi = 0, turned = 0;
   int steps_in_contact = 0;
   for (int i = 0; i < 20000; ++i) {
@@ -264,7 +230,7 @@ TEST(EngineEllipsoid, ContactOfASpinningSeedWithASphereFollowsItsRotation) {
     ASSERT_EQ(contacts.size(), 1u);
     const std::size_t sa = st.sim->slot_of(a), sb = st.sim->slot_of(b);
     const Ellipsoid seed{st.sim->bodies().position[sa], st.sim->bodies().orientation[sa].toRotationMatrix(), semi};
-    const EllipsoidContact k = ellipsoid_sphere_contact(seed, st.sim->bodies().position[sb], r);
+    const EllipsoidContact k = query(*st.sim, seed, sb);
     if (!(k.overlap > 1e-7)) continue;  // the last steps: a ratio of two vanishing numbers
     const double ratio = std::abs(contacts[0].force.dot(k.normal)) / (std::sqrt(k.radius) * std::pow(k.overlap, 1.5));
     lo = std::min(lo, ratio);
@@ -273,6 +239,33 @@ TEST(EngineEllipsoid, ContactOfASpinningSeedWithASphereFollowsItsRotation) {
     turned = st.sim->angular_velocity(sa).norm() * 1e-8 * steps_in_contact;
   }
   ASSERT_GT(steps_in_contact, 500);
+  EXPECT_GT(lo, 0);
   EXPECT_GT(turned, 0.01);  // rad: the seed turned while pressed
   EXPECT_LT(hi / lo - 1, 1e-6) << lo << " .. " << hi;
+}
+
+const Vec3 kSpinningSeed(3.8e-3, 3.4e-3, 2.785e-3);
+
+}  // namespace
+
+TEST(EngineEllipsoid, ContactOfASpinningSeedFollowsItsRotation) {
+  const Vec3 semi = kSpinningSeed;
+  expect_constant_hertz_ratio_while_spinning(
+      semi, semi.x(), [](Rig&, int seed_template) { return seed_template; },
+      [&](const Simulation& sim, const Ellipsoid& seed, std::size_t other) {
+        const Ellipsoid e{sim.bodies().position[other], sim.bodies().orientation[other].toRotationMatrix(), semi};
+        return ellipsoid_ellipsoid_contact(seed, e);
+      });
+}
+
+// The same with a single sphere against the spinning seed: the force pass's ellipsoid-sphere
+// contact takes the seed's pose of this step too.
+TEST(EngineEllipsoid, ContactOfASpinningSeedWithASphereFollowsItsRotation) {
+  const double r = 3.3e-3;
+  expect_constant_hertz_ratio_while_spinning(
+      kSpinningSeed, r,
+      [r](Rig& st, int) { return st.sim->add_template(make_sphere_template("s", r, 1213, st.mat)); },
+      [r](const Simulation& sim, const Ellipsoid& seed, std::size_t other) {
+        return ellipsoid_sphere_contact(seed, sim.bodies().position[other], r);
+      });
 }
