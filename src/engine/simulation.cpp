@@ -1839,7 +1839,7 @@ void Simulation::compute_forces(bool then_kick) {
         {
           std::size_t total = 0;
           for (int u = 0; u < team; ++u) total += chunk_size[u];
-          wcontacts_next_.resize(total);  // the elements are overwritten below, not cleared first
+          if (team > 1) wcontacts_next_.resize(total);  // the elements are overwritten below, not cleared first
         }  // implicit barrier: the particle pass's group totals are all written too
         // Bodies with groups on two threads' ranges (near a boundary) get the rest of their sums
         // here, before their wall contacts: the groups after their first thread's range, added on
@@ -1895,14 +1895,20 @@ void Simulation::compute_forces(bool then_kick) {
         // master joined them, the other thread's next pushes into its list (lines the master had
         // read) each waited for the line to come back, and its queries took three times as long
         // as on a warm list (timed twice in a row).
-        std::size_t offset = 0;
-        for (int u = 0; u < me; ++u) offset += chunk_size[u];
-        std::copy(out.begin(), out.end(), wcontacts_next_.begin() + static_cast<std::ptrdiff_t>(offset));
+        // One thread's list is the joined list: swapped in, not copied (~150 bytes a contact).
+        if (team == 1) {
+          wcontacts_next_.swap(out);
+        } else {
+          std::size_t offset = 0;
+          for (int u = 0; u < me; ++u) offset += chunk_size[u];
+          std::copy(out.begin(), out.end(), wcontacts_next_.begin() + static_cast<std::ptrdiff_t>(offset));
+        }
+        const std::vector<WallContactState>& mine = team == 1 ? wcontacts_next_ : out;
         // Onto the bodies' sums, after their particle contacts, in contact order (the order of the
         // sums is fixed); then, their forces whole, the second half kick while they are in this
         // core's cache (a region of its own cost a fork and a join a step and a second read of
         // the bodies).
-        for (const WallContactState& st : out) {
+        for (const WallContactState& st : mine) {
           bodies_.force[st.body] += st.force;
           bodies_.torque[st.body] += st.torque;
         }
