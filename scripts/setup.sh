@@ -6,6 +6,9 @@ cd "$(dirname "$0")/.."
 
 PACKAGES=(build-essential cmake ninja-build pkg-config libeigen3-dev libyaml-cpp-dev libcli11-dev
           libfmt-dev libopencv-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev python3)
+# Packages only the tests use (scripts/test.sh names them), installed the same way.
+read -r -a EXTRA <<< "${SOYDEM_TEST_PACKAGES:-}"
+PACKAGES+=("${EXTRA[@]}")
 
 missing=()
 for p in "${PACKAGES[@]}"; do
