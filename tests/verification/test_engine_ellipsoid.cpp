@@ -8,8 +8,6 @@
 
 #include <gtest/gtest.h>
 
-#include <functional>
-
 using namespace soydem;
 using namespace soydem::testing;
 
@@ -208,9 +206,9 @@ namespace {
 // centres changes by about half the overlap during the contact). The seed (semi-axes `semi`,
 // yawed 0.5 rad, 600 rad/s about z) is pressed 20 um into a body of template `other` whose
 // extent along x is `other_reach`; `query(seed, slot of the other)` is the independent query.
-template <class Query>
-void expect_constant_hertz_ratio_while_spinning(const Vec3& semi, double other_reach,
-                                                 const std::function<int(Rig&, int)>& other, Query query) {
+template <class OtherTemplate, class Query>
+void expect_constant_hertz_ratio_while_spinning(const Vec3& semi, double other_reach, OtherTemplate other,
+                                                 Query query) {
   Rig st = make(1.0, 0.0, 1e-8, Vec3::Zero());
   const int t = ellipsoid_template(*st.sim, st.mat, 2 * semi.x(), 2 * semi.y(), 2 * semi.z());
   const int t_other = other(st, t);
