@@ -260,7 +260,7 @@ class Simulation {
   // boundary B are from group B's body a to this figure at B - 1 (bodies are a < b).
   std::vector<int> group_reach_b_;
   ThreadSplit group_split_;                 // the force pass's ranges of groups
-  ThreadSplit body_split_;                  // advance_bodies' ranges of bodies (in batches of four)
+  ThreadSplit body_split_;                  // advance_bodies' ranges of bodies (in batches of eight)
   std::vector<Vec3> omega_;                 // world angular velocity of each body, this step
   std::vector<Vec3> spin_axis_;             // omega_ / |omega_| (zero when not rotating)
   std::vector<Mat3> body_rotation_;         // orientation matrices, from advance_bodies

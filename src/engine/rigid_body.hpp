@@ -79,9 +79,10 @@ inline void free_rotation(double dt, RotorBatch<N>& b) {
   double inv_n[N];
   for (int l = 0; l < N; ++l)
     inv_n[l] = b.q[0][l] * b.q[0][l] + b.q[1][l] * b.q[1][l] + b.q[2][l] * b.q[2][l] + b.q[3][l] * b.q[3][l];
-  // The lanes' roots and reciprocals as one Eigen packet expression.
-  Eigen::Map<Eigen::Array<double, N, 1>> inv(inv_n);
-  inv = inv.sqrt().inverse();
+  // Plain roots and divisions, which the compiler vectorises exactly: Eigen's 8-wide packet root
+  // (AVX-512, EIGEN_FAST_MATH) is an rsqrt approximation refined by Newton steps, not the
+  // correctly rounded root, and a batch would then differ from one body alone in the last bits.
+  for (int l = 0; l < N; ++l) inv_n[l] = 1.0 / std::sqrt(inv_n[l]);
   for (int c = 0; c < 4; ++c)
     for (int l = 0; l < N; ++l) b.q[c][l] *= inv_n[l];
 }
@@ -117,16 +118,18 @@ inline void free_rotation(double dt, const Vec3& inv_inertia, Vec3& pi, Quat& q)
 // inv[0]): the angular velocity pi / I is then fixed in the body frame, the exact motion is a
 // rotation about it by |omega| dt and pi does not change. One factor instead of the five of the
 // splitting. A body that does not turn keeps its orientation untouched (no renormalisation).
-// Not inlined, and a lone body goes through a batch of kIsotropicLanes too: one compiled copy,
+// Not inlined, and a lone body goes through a batch of kRotorLanes too: one compiled copy,
 // so a body gets the same bits wherever it falls (the compiler may fuse the products of an
 // inlined copy differently).
-constexpr int kIsotropicLanes = 4;
+// Eight lanes (one AVX-512 register of doubles): each body's splitting is one long chain of
+// dependent operations, and eight chains side by side hide more of its latency than four
+// (the bench bed's step +2-3 %, single spheres +3 %; bench/RESULTS.md, 2026-12-24).
+constexpr int kRotorLanes = 8;
 template <int N>
 [[gnu::noinline]] inline void free_rotation_isotropic(double dt, RotorBatch<N>& b) {
   double n2[N], n[N], x[N], hs[N], hc[N];
   for (int l = 0; l < N; ++l) n2[l] = b.pi[0][l] * b.pi[0][l] + b.pi[1][l] * b.pi[1][l] + b.pi[2][l] * b.pi[2][l];
-  Eigen::Map<Eigen::Array<double, N, 1>> norm(n);
-  norm = Eigen::Map<const Eigen::Array<double, N, 1>>(n2).sqrt();
+  for (int l = 0; l < N; ++l) n[l] = std::sqrt(n2[l]);  // not Eigen's packet root (see free_rotation)
   for (int l = 0; l < N; ++l) x[l] = 0.5 * dt * b.inv[0][l] * n[l];
   for (int l = 0; l < N; ++l) sin_cos_series(x[l], hs[l], hc[l]);
   bool all_small = true;
@@ -145,17 +148,16 @@ template <int N>
     q[3][l] = w * ez + hc[l] * vz + (vx * ey - vy * ex);
     inv_norm[l] = q[0][l] * q[0][l] + q[1][l] * q[1][l] + q[2][l] * q[2][l] + q[3][l] * q[3][l];
   }
-  Eigen::Map<Eigen::Array<double, N, 1>> inv(inv_norm);
-  inv = inv.sqrt().inverse();
+  for (int l = 0; l < N; ++l) inv_norm[l] = 1.0 / std::sqrt(inv_norm[l]);
   for (int c = 0; c < 4; ++c)
     for (int l = 0; l < N; ++l) b.q[c][l] = n2[l] > 0 ? q[c][l] * inv_norm[l] : b.q[c][l];
 }
 
 // One body (the other lanes do not turn).
 inline void free_rotation_isotropic(double dt, double inv_inertia, const Vec3& pi, Quat& q) {
-  RotorBatch<kIsotropicLanes> b;
+  RotorBatch<kRotorLanes> b;
   load_rotor(b, 0, Vec3::Constant(inv_inertia), pi, q);
-  for (int l = 1; l < kIsotropicLanes; ++l) load_rotor(b, l, Vec3::Constant(inv_inertia), Vec3::Zero(), q);
+  for (int l = 1; l < kRotorLanes; ++l) load_rotor(b, l, Vec3::Constant(inv_inertia), Vec3::Zero(), q);
   free_rotation_isotropic(dt, b);
   Vec3 pi_unchanged;
   store_rotor(b, 0, pi_unchanged, q);

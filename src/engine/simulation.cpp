@@ -421,9 +421,9 @@ void Simulation::drift_batch(std::size_t batch, double dt) {
     else
       engine::free_rotation(dt, bodies_.inv_inertia[i], bodies_.angular_momentum_body[i], bodies_.orientation[i]);
   };
-  // Rotations four bodies at a time (SIMD over the bodies; the same bits as one at a time).
+  // Rotations eight bodies at a time (SIMD over the bodies; the same bits as one at a time).
   // Batches start at fixed indices, whatever the thread count.
-  constexpr std::size_t kLanes = engine::kIsotropicLanes;
+  constexpr std::size_t kLanes = engine::kRotorLanes;
   const std::size_t i0 = batch * kLanes, i1 = std::min(n, i0 + kLanes);
   for (std::size_t i = i0; i < i1; ++i) bodies_.position[i] += dt * bodies_.velocity[i];
   // A batch of one kind (all spheres, or none); a mixed or short batch goes one at a time.
@@ -506,7 +506,7 @@ void Simulation::advance_bodies(double dt) {
     }
     body_moved_[i] = d2;  // the root below
   };
-  // The three steps of a body one after the other, a batch of the drift's four bodies at a time,
+  // The three steps of a body one after the other, a batch of the drift's eight bodies at a time,
   // in one region: each body's data is read once, and a step has two forks and joins fewer.
   // The roots in a loop of their own: in the one above each body's waited for its chain (rotation,
   // angular velocity, root, division) with the next body's spheres still to come. Both loops in
@@ -515,7 +515,7 @@ void Simulation::advance_bodies(double dt) {
   // The largest displacement too (update_motion_bounds' test), each thread over its own bodies:
   // a serial pass over the array after the region was ~2 % of a two-thread step (the master
   // read the other thread's half).
-  constexpr std::size_t kLanes = engine::kIsotropicLanes;
+  constexpr std::size_t kLanes = engine::kRotorLanes;
   const std::size_t n_batches = (n + kLanes - 1) / kLanes;
   team_max_moved_.assign(static_cast<std::size_t>(std::max(1, omp_get_max_threads())), 0.0);
   // The ranges of batches (this pass's and, in bodies, the second half kick's) follow the

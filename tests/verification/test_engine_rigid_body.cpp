@@ -97,63 +97,91 @@ TEST(FreeRotation, AngularMomentumConservedToRoundOffAndEnergyBoundedOverAMillio
   EXPECT_GT(q.angularDistance(Quat::Identity()), 0.1);  // it did tumble
 }
 
-// Simulation::drift rotates bodies four at a time (SIMD over the bodies). Each lane must do the
-// one-body step's operations exactly, or results would depend on where a body falls in the
-// batches (and so on how many bodies there are before it). Lane 2 turns by more than 1e-3 rad
-// per half step, which takes the library sin/cos instead of the series.
-TEST(FreeRotation, FourBodiesAtOnceGiveTheSameBitsAsOneAtATime) {
-  const Vec3 inv[4] = {kInertia.cwiseInverse(), Vec3(3e3, 1e4, 7e3), Vec3(5e4, 2e4, 9e4), Vec3(1e4, 1.0001e4, 2e4)};
-  Vec3 pi[4] = {kInertia.cwiseProduct(Vec3(3.0, -2.0, 1.5)), Vec3(-1e-4, 2e-5, 3e-4), Vec3(0.5, -0.2, 0.1),
-                Vec3(0.0, 0.0, 0.0)};
-  Quat q[4] = {Quat::Identity(), Quat(0.5, 0.5, -0.5, 0.5), Quat(Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized())),
-               Quat(0.0, 1.0, 0.0, 0.0)};
-  Vec3 pi_one[4];
-  Quat q_one[4];
-  for (int l = 0; l < 4; ++l) {
-    pi_one[l] = pi[l];
-    q_one[l] = q[l];
+// Simulation::drift rotates bodies engine::kRotorLanes at a time (SIMD over the bodies). Each
+// lane must do the one-body step's operations exactly, or results would depend on where a body
+// falls in the batches (and so on how many bodies there are before it). Checked for batches of
+// four and of the engine's width: Eigen's 8-wide packet root is an approximation (AVX-512), and
+// a batch of eight through it differed from one body alone in the last bits. Lane 2 turns by
+// more than 1e-3 rad per half step, which takes the library sin/cos instead of the series; the
+// lanes after the fourth repeat the first four, scaled.
+template <int N>
+void expect_batch_gives_the_bits_of_one_at_a_time() {
+  const Vec3 inv0[4] = {kInertia.cwiseInverse(), Vec3(3e3, 1e4, 7e3), Vec3(5e4, 2e4, 9e4), Vec3(1e4, 1.0001e4, 2e4)};
+  const Vec3 pi0[4] = {kInertia.cwiseProduct(Vec3(3.0, -2.0, 1.5)), Vec3(-1e-4, 2e-5, 3e-4), Vec3(0.5, -0.2, 0.1),
+                       Vec3(0.0, 0.0, 0.0)};
+  const Quat q0[4] = {Quat::Identity(), Quat(0.5, 0.5, -0.5, 0.5),
+                      Quat(Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized())), Quat(0.0, 1.0, 0.0, 0.0)};
+  Vec3 inv[N], pi[N], pi_one[N];
+  Quat q[N], q_one[N];
+  for (int l = 0; l < N; ++l) {
+    inv[l] = inv0[l % 4];
+    pi[l] = pi_one[l] = pi0[l % 4] * (1.0 + 0.25 * (l / 4));
+    q[l] = q_one[l] = q0[l % 4];
   }
   const double dt = 1e-4;
   EXPECT_GT(0.5 * dt * std::abs(pi[2].x() * inv[2].x()), 1e-3);  // lane 2 takes sin/cos
-  engine::RotorBatch<4> b;
+  engine::RotorBatch<N> b;
   for (int step = 0; step < 2000; ++step) {
-    for (int l = 0; l < 4; ++l) engine::load_rotor(b, l, inv[l], pi[l], q[l]);
+    for (int l = 0; l < N; ++l) engine::load_rotor(b, l, inv[l], pi[l], q[l]);
     engine::free_rotation(dt, b);
-    for (int l = 0; l < 4; ++l) engine::store_rotor(b, l, pi[l], q[l]);
-    for (int l = 0; l < 4; ++l) engine::free_rotation(dt, inv[l], pi_one[l], q_one[l]);
+    for (int l = 0; l < N; ++l) engine::store_rotor(b, l, pi[l], q[l]);
+    for (int l = 0; l < N; ++l) engine::free_rotation(dt, inv[l], pi_one[l], q_one[l]);
   }
-  for (int l = 0; l < 4; ++l) {
+  for (int l = 0; l < N; ++l) {
     for (int c = 0; c < 3; ++c) EXPECT_EQ(pi[l][c], pi_one[l][c]) << "lane " << l << " pi " << c;
     EXPECT_EQ(q[l].coeffs(), q_one[l].coeffs()) << "lane " << l;
   }
   EXPECT_GT(q[2].angularDistance(Quat(Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized()))), 0.5);  // it turned
 }
 
+TEST(FreeRotation, FourBodiesAtOnceGiveTheSameBitsAsOneAtATime) { expect_batch_gives_the_bits_of_one_at_a_time<4>(); }
+
+TEST(FreeRotation, TheEnginesBatchGivesTheSameBitsAsOneAtATime) {
+  static_assert(engine::kRotorLanes >= 4);
+  expect_batch_gives_the_bits_of_one_at_a_time<engine::kRotorLanes>();
+}
+
 // The same for bodies with three equal moments (spheres), which take the one-factor step: lane 1
 // does not turn (its orientation must stay exactly as it was), lane 2 takes the library sin/cos.
-TEST(FreeRotation, FourSpheresAtOnceGiveTheSameBitsAsOneAtATime) {
-  const double inv[4] = {2e4, 5e3, 8e4, 1e4};
-  const Vec3 pi[4] = {Vec3(3e-4, -2e-4, 1e-4), Vec3::Zero(), Vec3(0.3, 0.4, -0.1), Vec3(-1e-5, 0.0, 2e-5)};
-  Quat q[4] = {Quat::Identity(), Quat(0.5, 0.5, -0.5, 0.5), Quat(Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized())),
-               Quat(0.0, 1.0, 0.0, 0.0)};
-  Quat q_one[4];
-  for (int l = 0; l < 4; ++l) q_one[l] = q[l];
+// The one-body call goes through a batch of kRotorLanes.
+template <int N>
+void expect_isotropic_batch_gives_the_bits_of_one_at_a_time() {
+  const double inv0[4] = {2e4, 5e3, 8e4, 1e4};
+  const Vec3 pi0[4] = {Vec3(3e-4, -2e-4, 1e-4), Vec3::Zero(), Vec3(0.3, 0.4, -0.1), Vec3(-1e-5, 0.0, 2e-5)};
+  const Quat q0[4] = {Quat::Identity(), Quat(0.5, 0.5, -0.5, 0.5),
+                      Quat(Eigen::AngleAxisd(0.3, Vec3(1, 2, 3).normalized())), Quat(0.0, 1.0, 0.0, 0.0)};
+  double inv[N];
+  Vec3 pi[N];
+  Quat q[N], q_one[N];
+  for (int l = 0; l < N; ++l) {
+    inv[l] = inv0[l % 4];
+    pi[l] = pi0[l % 4] * (1.0 + 0.25 * (l / 4));
+    q[l] = q_one[l] = q0[l % 4];
+  }
   const Quat still = q[1];
   const double dt = 1e-4;
   EXPECT_GT(0.5 * dt * inv[2] * pi[2].norm(), 1e-3);  // lane 2 takes sin/cos
-  engine::RotorBatch<4> b;
+  engine::RotorBatch<N> b;
   for (int step = 0; step < 2000; ++step) {
-    for (int l = 0; l < 4; ++l) engine::load_rotor(b, l, Vec3::Constant(inv[l]), pi[l], q[l]);
+    for (int l = 0; l < N; ++l) engine::load_rotor(b, l, Vec3::Constant(inv[l]), pi[l], q[l]);
     engine::free_rotation_isotropic(dt, b);
     Vec3 pi_out;
-    for (int l = 0; l < 4; ++l) engine::store_rotor(b, l, pi_out, q[l]);
-    for (int l = 0; l < 4; ++l) engine::free_rotation_isotropic(dt, inv[l], pi[l], q_one[l]);
+    for (int l = 0; l < N; ++l) engine::store_rotor(b, l, pi_out, q[l]);
+    for (int l = 0; l < N; ++l) engine::free_rotation_isotropic(dt, inv[l], pi[l], q_one[l]);
   }
-  for (int l = 0; l < 4; ++l) EXPECT_EQ(q[l].coeffs(), q_one[l].coeffs()) << "lane " << l;
+  for (int l = 0; l < N; ++l) EXPECT_EQ(q[l].coeffs(), q_one[l].coeffs()) << "lane " << l;
   EXPECT_EQ(q[1].coeffs(), still.coeffs());
   // Lane 0 turned by |omega| t about its fixed axis (exact motion; round-off only).
   const Quat exact0 = Quat(Eigen::AngleAxisd(inv[0] * pi[0].norm() * 2000 * dt, pi[0].normalized()));
   EXPECT_LT(q[0].angularDistance(exact0), 1e-12);
+}
+
+TEST(FreeRotation, FourSpheresAtOnceGiveTheSameBitsAsOneAtATime) {
+  expect_isotropic_batch_gives_the_bits_of_one_at_a_time<4>();
+}
+
+TEST(FreeRotation, TheEnginesBatchOfSpheresGivesTheSameBitsAsOneAtATime) {
+  expect_isotropic_batch_gives_the_bits_of_one_at_a_time<engine::kRotorLanes>();
 }
 
 TEST(FreeRotation, EngineStepOfAFreeBodyIsTheFreeRotorStep) {
