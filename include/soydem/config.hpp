@@ -78,7 +78,13 @@ class ConfigNode {
   void check_keys(const std::set<std::string>& allowed) const;
   // Throws Error "file:line: key: message".
   [[noreturn]] void fail(const std::string& message) const;
+  // "file:line", or for a value given on the command line "file, --set key=value" (a value
+  // from an override has no line in the file).
   std::string where() const;
+  // The overrides applied to the tree (dotted key, YAML value), for where(); children inherit them.
+  void set_overrides(std::shared_ptr<const std::vector<std::pair<std::string, std::string>>> overrides) {
+    overrides_ = std::move(overrides);
+  }
 
  private:
   ConfigNode child(YAML::Node node, const std::string& key) const;
@@ -88,6 +94,7 @@ class ConfigNode {
   std::shared_ptr<const std::string> file_;
   std::shared_ptr<nlohmann::ordered_json> out_;
   nlohmann::ordered_json::json_pointer out_at_;
+  std::shared_ptr<const std::vector<std::pair<std::string, std::string>>> overrides_;
 };
 
 // Per-body and per-contact CSV outputs (issue: run from a config).

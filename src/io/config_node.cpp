@@ -47,12 +47,18 @@ void ConfigNode::record(const std::string& key, const nlohmann::ordered_json& va
 
 ConfigNode ConfigNode::child(YAML::Node node, const std::string& key) const {
   const std::string p = path_.empty() ? key : path_ + "." + key;
-  if (!out_) return ConfigNode(std::move(node), p, file_);
+  if (!out_) {
+    ConfigNode c(std::move(node), p, file_);
+    c.overrides_ = overrides_;
+    return c;
+  }
   // The parent must exist as an object first, so a key that looks like a number is a key.
   nlohmann::ordered_json* slot = resolved_slot();
   ensure_object(*slot, node_);
   if (!slot->contains(key)) (*slot)[key] = nullptr;
-  return ConfigNode(std::move(node), p, file_, out_, out_at_ / key);
+  ConfigNode c(std::move(node), p, file_, out_, out_at_ / key);
+  c.overrides_ = overrides_;
+  return c;
 }
 
 void drop_unread_keys(nlohmann::ordered_json& j) {
@@ -72,6 +78,13 @@ void drop_unread_keys(nlohmann::ordered_json& j) {
 }
 
 std::string ConfigNode::where() const {
+  // The last override that set this node or a node above it (later ones replace earlier ones).
+  if (overrides_)
+    for (auto it = overrides_->rbegin(); it != overrides_->rend(); ++it) {
+      const std::string& key = it->first;
+      if (path_ == key || (path_.size() > key.size() && path_.compare(0, key.size(), key) == 0 && path_[key.size()] == '.'))
+        return fmt::format("{}, --set {}={}", *file_, key, it->second);
+    }
   const YAML::Mark m = node_.Mark();
   if (m.line >= 0) return fmt::format("{}:{}", *file_, m.line + 1);
   return *file_;
@@ -111,6 +124,7 @@ std::vector<ConfigNode> ConfigNode::items() const {
   for (std::size_t i = 0; i < node_.size(); ++i) {
     if (auto* slot = resolved_slot(); slot && slot->size() <= i) slot->push_back(nullptr);
     out.emplace_back(node_[i], fmt::format("{}.{}", path_, i), file_, out_, out_at_ / i);
+    out.back().overrides_ = overrides_;
   }
   return out;
 }
@@ -285,8 +299,9 @@ void ConfigNode::check_keys(const std::set<std::string>& allowed) const {
     if (allowed.count(key)) continue;
     std::string list;
     for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-    ConfigNode(it->first, path_.empty() ? key : path_ + "." + key, file_)
-        .fail(fmt::format("unknown key '{}' (allowed here: {})", key, list));
+    ConfigNode unknown(it->first, path_.empty() ? key : path_ + "." + key, file_);
+    unknown.overrides_ = overrides_;
+    unknown.fail(fmt::format("unknown key '{}' (allowed here: {})", key, list));
   }
 }
 

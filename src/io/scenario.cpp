@@ -243,7 +243,11 @@ void build_wall_shapes(const ConfigNode& w, WallGroup& g, Scenario& sc) {
       o.transform.rotation = MeshTransform::rotation_euler_xyz_deg(w.vec3("euler_deg", Vec3::Zero()));
     o.transform.translation = w.vec3("translate", Vec3::Zero());
     const std::string file = read_path(w, "file");
-    g.shapes.push_back(std::make_shared<MeshShape>(MeshShape::from_stl(file, o)));
+    try {
+      g.shapes.push_back(std::make_shared<MeshShape>(MeshShape::from_stl(file, o)));
+    } catch (const Error& e) {
+      w.at("file").fail(e.what());  // the STL's own problem, at the key that names it
+    }
   } else if (type == "perforated_plate") {
     keys({"length", "width", "thickness", "hole_diameter", "pitch", "lattice", "perforated_x0", "perforated_x1",
           "edge_clearance"});
@@ -506,7 +510,8 @@ Scenario load_scenario_text(const std::string& text, const std::string& name,
   for (const auto& [k, v] : overrides) apply_override(root, k, v, name);
 
   auto resolved = std::make_shared<nlohmann::ordered_json>();  // filled as the sections are read
-  const ConfigNode top(root, "", file, resolved);
+  ConfigNode top(root, "", file, resolved);
+  top.set_overrides(std::make_shared<const std::vector<std::pair<std::string, std::string>>>(overrides));
   top.check_keys({"simulation", "contact", "materials", "presets", "interactions", "templates", "particles",
                   "walls", "outputs", "factories", "sinks", "regions"});
   Scenario sc;

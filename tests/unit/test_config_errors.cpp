@@ -221,6 +221,54 @@ TEST(BrokenConfig, OverrideOfAMissingListIndexIsAnError) {
   EXPECT_THROW(load_scenario_text(kBase, "base.yaml", {{"particles.5.velocity", "[0, 0, 1]"}}), Error);
 }
 
+// A bad value from --set has no line in the file: the message names the override instead
+// (it said "base.yaml:1", a line that holds something else).
+TEST(BrokenConfig, ABadOverrideIsNamedAsTheOverride) {
+  auto message_of = [](const std::vector<std::pair<std::string, std::string>>& overrides) {
+    try {
+      load_scenario_text(kBase, "base.yaml", overrides);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string bad_number = message_of({{"simulation.duration", "abc"}});
+  EXPECT_NE(bad_number.find("base.yaml, --set simulation.duration=abc: 'simulation.duration': expected a number"),
+            std::string::npos)
+      << bad_number;
+  // Inside an overridden subtree, and an unknown key brought in by an override.
+  const std::string inside = message_of({{"walls.0", "{name: floor, type: plane, normal: [0, 0, 0], material: glass}"}});
+  EXPECT_NE(inside.find("--set walls.0="), std::string::npos) << inside;
+  EXPECT_NE(inside.find("'walls.0.normal': the normal must not be zero"), std::string::npos) << inside;
+  const std::string unknown = message_of({{"simulation.durtion", "1"}});
+  EXPECT_NE(unknown.find("--set simulation.durtion=1: 'simulation.durtion': unknown key"), std::string::npos) << unknown;
+  // The bad one of two overrides; a value from the file next to an override keeps its line.
+  const std::string from_file = message_of({{"simulation.duration", "0.002"}, {"materials.glass.density", "-1"}});
+  EXPECT_NE(from_file.find("--set materials.glass.density=-1"), std::string::npos) << from_file;
+  const std::string line_kept = [&] {
+    try {
+      load_scenario_text(replace(kBase, "density: 2800", "density: -1"), "base.yaml", {{"simulation.duration", "0.002"}});
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  }();
+  EXPECT_NE(line_kept.find("base.yaml:5: 'materials.glass.density'"), std::string::npos) << line_kept;
+}
+
+// A missing or unreadable STL is named at the key that names it.
+TEST(BrokenConfig, AMissingStlIsNamedAtItsFileKey) {
+  try {
+    load_scenario_text(replace(kBase, "type: plane, point: [0, 0, 0], normal: [0, 0, 1]", "type: stl, file: nope.stl"),
+                       "broken.yaml");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("broken.yaml:11: 'walls.0.file': STL file"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("nope.stl"), std::string::npos) << msg;
+  }
+}
+
 TEST(BrokenConfig, CliExitsWithStatusTwoAndNamesTheFile) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / "soydem_broken_cli";
