@@ -31,6 +31,18 @@ inline ShellResult shell(const std::string& cmd) {
   return r;
 }
 
+// A whole file's bytes ("" when it cannot be read).
+inline std::string file_text(const std::filesystem::path& p) {
+  std::string text;
+  if (std::FILE* f = std::fopen(p.c_str(), "rb")) {
+    char buf[4096];
+    std::size_t n;
+    while ((n = std::fread(buf, 1, sizeof buf, f)) > 0) text.append(buf, n);
+    std::fclose(f);
+  }
+  return text;
+}
+
 // The output only, the exit status into `status` when given.
 inline std::string shell_output(const std::string& cmd, int* status = nullptr) {
   ShellResult r = shell(cmd);

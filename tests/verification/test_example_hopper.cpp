@@ -23,9 +23,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <limits>
-#include <sstream>
 
 #include <unistd.h>
 
@@ -87,13 +85,6 @@ const MeshShape* hopper_mesh(const Simulation& sim) {
   return nullptr;
 }
 
-std::string file_text(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 }  // namespace
 
 TEST(ExampleHopper, StlIsWhatTheScriptWrites) {
@@ -103,7 +94,7 @@ TEST(ExampleHopper, StlIsWhatTheScriptWrites) {
                                         out.string() + "'");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("16 triangles"), std::string::npos) << r.output;
-  const std::string written = file_text(out), committed = file_text(kDir + "hopper.stl");
+  const std::string written = soydem::testing::file_text(out), committed = soydem::testing::file_text(kDir + "hopper.stl");
   EXPECT_FALSE(committed.empty());
   EXPECT_TRUE(written == committed) << "examples/hopper/hopper.stl differs from what make_hopper_stl.py writes";
   fs::remove_all(dir);
