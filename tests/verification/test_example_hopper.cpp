@@ -94,7 +94,8 @@ TEST(ExampleHopper, StlIsWhatTheScriptWrites) {
                                         out.string() + "'");
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_NE(r.output.find("16 triangles"), std::string::npos) << r.output;
-  const std::string written = soydem::testing::file_text(out), committed = soydem::testing::file_text(kDir + "hopper.stl");
+  const std::string written = soydem::testing::file_text(out);
+  const std::string committed = soydem::testing::file_text(kDir + "hopper.stl");
   EXPECT_FALSE(committed.empty());
   EXPECT_TRUE(written == committed) << "examples/hopper/hopper.stl differs from what make_hopper_stl.py writes";
   fs::remove_all(dir);
