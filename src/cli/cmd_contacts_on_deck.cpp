@@ -1,7 +1,10 @@
 // soydem contacts-on-deck: contact points per particle-deck collision (docs/rig-screening.md).
 #include "cli/rig_options.hpp"
+#include "soydem/io/file_output.hpp"
 
 #include <fmt/core.h>
+
+#include <filesystem>
 
 namespace soydem::cli {
 namespace {
@@ -11,7 +14,8 @@ CommandRegistrar reg("44-contacts-on-deck", [](CLI::App& app) {
   auto count = std::make_shared<int>(3);
   CLI::App* cmd = app.add_subcommand(
       "contacts-on-deck", "Single seeds released on the screening deck: sub-spheres touching per collision");
-  add_rig_common_options(cmd, *a, "");
+  add_rig_common_options(cmd, *a, "",
+                         "Output folder for summary.json (default: none; this command writes no VTK or PNG)");
   cmd->add_option("--particles", *count, "Number of seeds, released one at a time")->capture_default_str();
   add_rig_param_options(cmd, *a, rigs::deck_contact_params("J-17", false));
   cmd->callback([=]() {
@@ -21,7 +25,11 @@ CommandRegistrar reg("44-contacts-on-deck", [](CLI::App& app) {
       write_text_file(a->export_config, rigs::deck_contact_config(a->common, p, 0));
       return;
     }
+    prepare_rig_out_dir(*a);
     const rigs::DeckContactResult r = rigs::run_deck_contacts(a->common, p, *count);
+    if (!a->common.out_dir.empty())
+      io::write_file_atomically((std::filesystem::path(a->common.out_dir) / "summary.json").string(),
+                                r.to_json(a->common).dump(2) + "\n");
     if (a->json) {
       fmt::print("{}\n", r.to_json(a->common).dump(2));
       return;

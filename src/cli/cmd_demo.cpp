@@ -1,6 +1,7 @@
 // soydem demo: the built-in default run. Writes its scenario config next to the results,
 // so a user can copy it and change it.
 #include "cli/commands.hpp"
+#include "cli/out_dir.hpp"
 #include "cli/run_common.hpp"
 #include "soydem/io/file_output.hpp"
 #include "soydem/runner.hpp"
@@ -64,12 +65,14 @@ CommandRegistrar reg("10-demo", [](CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("demo", "Built-in default: soybean seeds settling in a box (VTK, PNG, summary)");
   cmd->add_option("--out", args->out, "Output folder")->capture_default_str();
   cmd->add_option("--particles", args->particles, "Number of seeds")->check(CLI::Range(1, 2000))->capture_default_str();
-  cmd->add_option("--duration", args->duration, "Simulated time [s]")->check(CLI::Range(1e-4, 10.0))->capture_default_str();
-  cmd->add_option("--seed", args->seed, "Random seed (orientations)")->capture_default_str();
+  cmd->add_option("--duration", args->duration, "Simulated time [s]")->check(number_in_range(1e-4, 10.0))->capture_default_str();
+  cmd->add_option("--seed", args->seed, "Random seed (orientations): an integer 0 .. 2^62")
+      ->check(seed_number())
+      ->capture_default_str();
   cmd->add_flag("--quiet", args->quiet, "No progress lines");
   cmd->callback([args]() {
     const std::string text = demo_scenario(args->particles, args->duration, args->seed, args->out);
-    std::filesystem::create_directories(args->out);
+    prepare_out_dir(args->out, "--out");
     const std::string cfg = args->out + "/scenario.yaml";
     io::write_file_atomically(cfg, text);
     Scenario sc = load_scenario_file(cfg);

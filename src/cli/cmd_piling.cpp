@@ -36,6 +36,7 @@ CommandRegistrar reg("41-piling", [](CLI::App& app) {
       write_text_file(a->export_config, rigs::piling_config(a->common, p));
       return;
     }
+    prepare_rig_out_dir(*a);
     const rigs::PilingResult r = rigs::run_piling(a->common, p);
     if (a->json) fmt::print("{}\n", r.to_json(a->common).dump(2));
     else print_piling(r, a->common, p);

@@ -2,6 +2,7 @@
 // a checkpointed run. Exit statuses (docs/running.md): 0 done, 2 user error, 4 blow-up,
 // 130 / 143 stopped by SIGINT / SIGTERM (checkpoint written).
 #include "cli/commands.hpp"
+#include "cli/out_dir.hpp"
 #include "cli/run_common.hpp"
 #include "soydem/runner.hpp"
 
@@ -79,6 +80,10 @@ void run_command(const RunArgs& a) {
   }
   std::sort(sc.outputs.snapshot_times.begin(), sc.outputs.snapshot_times.end());
   RunOptions opt;
+  // The output folder, checked (and created) before anything runs.
+  if (!a.out.empty()) prepare_out_dir(out, "--out");
+  else if (!out.empty()) prepare_out_dir(out, "--resume (the checkpoint's folder)");
+  else prepare_out_dir(sc.outputs.directory, fmt::format("outputs.directory of {}", sc.source));
   opt.out_dir = out;
   opt.quiet = a.quiet;
   opt.progress_every_s = a.progress_every;
@@ -116,7 +121,7 @@ CommandRegistrar reg("20-run", [](CLI::App& app) {
   cmd->add_option("--checkpoint-every", args->checkpoint_every,
                   "Write a checkpoint every SECONDS of simulated time (default: outputs.checkpoint, else only on "
                   "Ctrl-C / SIGTERM)")
-      ->check(CLI::PositiveNumber);
+      ->check(positive_number());
   cmd->add_option("--snapshot", args->snapshots, "PNG snapshots at these simulated times, e.g. 0.1,0.2,0.5")
       ->delimiter(',');
   cmd->add_option("--view", args->view, "Snapshot view (default: outputs.snapshot_view, else front)")
@@ -124,7 +129,7 @@ CommandRegistrar reg("20-run", [](CLI::App& app) {
   cmd->add_option("--color-by", args->color_by, "Snapshot colouring (default: outputs.color_by, else velocity)")
       ->check(CLI::IsMember({"velocity", "body", "material"}));
   cmd->add_option("--progress-every", args->progress_every, "Wall-clock seconds between progress lines")
-      ->check(CLI::NonNegativeNumber)
+      ->check(non_negative_number())
       ->capture_default_str();
   cmd->add_flag("--allow-overlap", args->allow_overlap,
                 "Run even when particles overlap by more than 5 % of a radius at the start");

@@ -4,6 +4,7 @@
 
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <cctype>
 #include <filesystem>
 #include <set>
@@ -33,6 +34,17 @@ std::vector<double> parse_values(const std::string& list, const std::string& uni
     const bool has_unit = !it.empty() && !std::isdigit(static_cast<unsigned char>(it.back())) && it.back() != '.';
     v.push_back(rigs::parse_param_value(has_unit ? it : it + suffix, unit, "--values"));
   }
+  // "Stable from" reads the results in the order given: the values must run one way, each once.
+  auto shown = [&](double x) { return unit == "m" ? fmt::format("{:g} mm", x * 1e3) : fmt::format("{:g}", x); };
+  for (std::size_t i = 1; i < v.size(); ++i)
+    if (v[i] == v[i - 1] || std::find(v.begin(), v.begin() + i, v[i]) != v.begin() + i)
+      throw Error(fmt::format("--values '{}': {} is given twice; give each value once", list, shown(v[i])));
+  if (v.size() >= 3)
+    for (std::size_t i = 2; i < v.size(); ++i)
+      if ((v[i] > v[i - 1]) != (v[1] > v[0]))
+        throw Error(fmt::format("--values '{}': the values must be sorted (all increasing or all decreasing), "
+                                "because 'stable from' reads the results in the order given; {} after {} breaks it",
+                                list, shown(v[i]), shown(v[i - 1])));
   return v;
 }
 
@@ -41,15 +53,17 @@ CommandRegistrar reg("43-sweep", [](CLI::App& app) {
   auto rig = std::make_shared<std::string>();
   auto param = std::make_shared<std::string>();
   auto values = std::make_shared<std::string>();
-  auto tolerance = std::make_shared<double>(0);
+  auto tolerance = std::make_shared<double>(0);  // 0: the rig's default
   CLI::App* cmd = app.add_subcommand("sweep", "Run a rig over a list of values of one parameter; table, CSV, plot");
   cmd->add_option("rig", *rig, "screening or piling")->required()->check(CLI::IsMember({"screening", "piling"}));
   cmd->add_option("--param", *param,
                   "Parameter: incline, aperture, box-length, box-width, particles, or any rig parameter")
       ->required();
   cmd->add_option("--values", *values, "Comma-separated values, e.g. 5,7,9,11deg or 6.6,7.0,7.4,7.8mm")->required();
-  cmd->add_option("--tolerance", *tolerance,
-                  "'Stable' band around the last result (default: 2 percentage points / 1 deg)");
+  CLI::Option* tol_opt = cmd->add_option("--tolerance", *tolerance,
+                                         "'Stable' band around the last result, a number > 0 (default: 2 percentage "
+                                         "points for screening, 1 deg for piling)")
+                             ->check(positive_number());
   add_rig_common_options(cmd, *a, "out-sweep");
   // Parameters of both rigs; the chosen rig rejects the ones it does not have.
   rigs::RigParams all = rigs::screening_params("J-17", false);
@@ -58,6 +72,9 @@ CommandRegistrar reg("43-sweep", [](CLI::App& app) {
     if (!all.has(p.name)) all.add(p);
   add_rig_param_options(cmd, *a, all);
   cmd->callback([=]() {
+    if (a->values.count(*param))
+      throw Error(fmt::format("--{0}: the swept parameter (--param {0}) takes its values from --values; "
+                              "drop --{0}", *param));
     rigs::RigParams p = *rig == "screening" ? rigs::screening_params(a->common.variety, a->common.quick)
                                             : rigs::piling_params(a->common.variety, a->common.quick);
     for (const auto& [k, v] : a->values)
@@ -69,8 +86,9 @@ CommandRegistrar reg("43-sweep", [](CLI::App& app) {
     for (const auto& q : p.all())
       if (q.name == *param) unit = q.unit;
     const std::vector<double> v = parse_values(*values, unit);
-    const double tol = *tolerance > 0 ? *tolerance : (*rig == "screening" ? 2.0 : 1.0);
+    const double tol = tol_opt->count() > 0 ? *tolerance : (*rig == "screening" ? 2.0 : 1.0);
     rigs::RigCommon c = a->common;
+    prepare_rig_out_dir(*a);
     c.vtk = false;  // one VTK series per point would be large; a single run gives it
     const rigs::SweepResult r = rigs::run_sweep(*rig, c, p, *param, v, tol);
     std::filesystem::create_directories(c.out_dir);

@@ -3,7 +3,11 @@
 #pragma once
 
 #include <CLI/CLI.hpp>
+#include <fmt/core.h>
 
+#include <charconv>
+#include <cmath>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
@@ -19,5 +23,66 @@ struct CommandRegistrar {
 };
 
 std::vector<std::pair<std::string, CommandSetup>>& command_registry();
+
+// Option checks with short messages (CLI11's own print bounds such as 1.8e308 in full). The
+// text is parsed as a number; CLI11 converts it again afterwards.
+namespace detail {
+inline bool parse_number(const std::string& text, double& v) {
+  const char* end = text.data() + text.size();
+  const auto [p, ec] = std::from_chars(text.data(), end, v);
+  return ec == std::errc() && p == end;
+}
+}  // namespace detail
+
+// A finite number > 0.
+inline CLI::Validator positive_number() {
+  return CLI::Validator(
+      [](std::string& s) -> std::string {
+        double v = 0;
+        if (!detail::parse_number(s, v) || !std::isfinite(v) || !(v > 0))
+          return "expected a number greater than 0, got '" + s + "'";
+        return {};
+      },
+      "NUMBER > 0");
+}
+
+// A finite number >= 0.
+inline CLI::Validator non_negative_number() {
+  return CLI::Validator(
+      [](std::string& s) -> std::string {
+        double v = 0;
+        if (!detail::parse_number(s, v) || !std::isfinite(v) || !(v >= 0))
+          return "expected a number of at least 0, got '" + s + "'";
+        return {};
+      },
+      "NUMBER >= 0");
+}
+
+// A finite number in [lo, hi] (NaN is refused, unlike with CLI::Range).
+inline CLI::Validator number_in_range(double lo, double hi) {
+  return CLI::Validator(
+      [lo, hi](std::string& s) -> std::string {
+        double v = 0;
+        if (!detail::parse_number(s, v) || !std::isfinite(v) || v < lo || v > hi)
+          return fmt::format("expected a number from {:g} to {:g}, got '{}'", lo, hi, s);
+        return {};
+      },
+      fmt::format("NUMBER in [{:g}, {:g}]", lo, hi));
+}
+
+// A random seed: an integer 0 .. 2^62 (what a scenario's simulation.seed accepts).
+inline constexpr std::uint64_t kMaxSeed = std::uint64_t(1) << 62;
+inline CLI::Validator seed_number() {
+  return CLI::Validator(
+      [](std::string& s) -> std::string {
+        std::uint64_t v = 0;
+        const char* end = s.data() + s.size();
+        const auto [p, ec] = std::from_chars(s.data(), end, v);
+        if (s.empty() || s[0] == '-' || ec != std::errc() || p != end || v > kMaxSeed)
+          return "expected an integer from 0 to 2^62 (4611686018427387904), got '" + s + "'";
+        return {};
+      },
+      "0..2^62");
+}
 
 }  // namespace soydem::cli

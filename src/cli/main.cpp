@@ -1,5 +1,5 @@
 // soydem command-line entry point: collects the registered sub-commands and turns
-// user errors into "error: ..." with exit status 2.
+// user errors into "error: ..." with exit status 2 (docs/running.md).
 #include "cli/commands.hpp"
 #include "soydem/runner.hpp"
 #include "soydem/types.hpp"
@@ -7,8 +7,14 @@
 #include <fmt/core.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <exception>
+
+#include <sys/stat.h>
+#include <unistd.h>
 
 namespace soydem::cli {
 
@@ -21,11 +27,91 @@ CommandRegistrar::CommandRegistrar(std::string sort_key, CommandSetup setup) {
   command_registry().emplace_back(std::move(sort_key), std::move(setup));
 }
 
+namespace {
+
+// A pipe whose reader has gone (`soydem run ... | head`): with SIGPIPE ignored a write gives
+// EPIPE, and fmt::print turns a failed write into an exception that would end the run without
+// its results. Standard output and standard error, when they are pipes or sockets, are therefore
+// replaced by streams that write to the same descriptor and drop what the reader no longer takes.
+struct PipeStream {
+  int fd;
+  bool reader_gone = false;
+};
+
+ssize_t pipe_write(void* cookie, const char* buf, size_t n) {
+  auto* s = static_cast<PipeStream*>(cookie);
+  size_t done = 0;
+  while (!s->reader_gone && done < n) {
+    const ssize_t w = ::write(s->fd, buf + done, n - done);
+    if (w >= 0) {
+      done += static_cast<size_t>(w);
+    } else if (errno == EPIPE) {
+      s->reader_gone = true;
+    } else if (errno != EINTR && errno != EAGAIN) {
+      return done > 0 ? static_cast<ssize_t>(done) : -1;
+    }
+  }
+  return static_cast<ssize_t>(n);
+}
+
+std::FILE* tolerate_closed_pipe(std::FILE* f, bool unbuffered) {
+  const int fd = fileno(f);
+  struct stat st {};
+  if (fd < 0 || ::fstat(fd, &st) != 0 || !(S_ISFIFO(st.st_mode) || S_ISSOCK(st.st_mode))) return f;
+  static PipeStream streams[2] = {{1}, {2}};
+  PipeStream* s = fd == 1 ? &streams[0] : fd == 2 ? &streams[1] : nullptr;
+  if (!s) return f;
+  cookie_io_functions_t io{};
+  io.write = pipe_write;
+  std::FILE* g = ::fopencookie(s, "w", io);
+  if (!g) return f;
+  if (unbuffered) std::setvbuf(g, nullptr, _IONBF, 0);
+  return g;
+}
+
+// The names of the sub-commands, for the message about an unknown one.
+std::string command_list(const CLI::App& app) {
+  std::string names;
+  for (const CLI::App* sub : app.get_subcommands([](const CLI::App*) { return true; }))
+    names += (names.empty() ? "" : ", ") + sub->get_name();
+  return names;
+}
+
+// CLI11's parse errors (a value that does not convert, a value out of range, an unknown option
+// or command, a missing argument) as one "error: ..." line with exit status 2.
+int parse_error(const CLI::App& app, const CLI::ParseError& e, int argc, char** argv) {
+  const std::string name = e.get_name();
+  if (name == "RuntimeError" || name == "CallForHelp" || name == "CallForAllHelp" || name == "CallForVersion")
+    return app.exit(e);
+  std::fflush(stdout);
+  const std::vector<CLI::App*> parsed = app.get_subcommands();
+  if (parsed.empty()) {
+    // No command was recognised: the first word that is not an option names the unknown one.
+    for (int i = 1; i < argc; ++i) {
+      if (argv[i][0] == '-') continue;
+      fmt::print(stderr, "error: unknown command '{}'; the commands are: {} (see soydem --help)\n", argv[i],
+                 command_list(app));
+      return 2;
+    }
+    fmt::print(stderr, "error: name a command: {} (see soydem --help)\n", command_list(app));
+    return 2;
+  }
+  const std::string cmd = parsed.back()->get_name();
+  fmt::print(stderr, "error: soydem {}: {} (see soydem {} --help)\n", cmd, e.what(), cmd);
+  return 2;
+}
+
+}  // namespace
 }  // namespace soydem::cli
 
 SOYDEM_START_WITH_HUGE_PAGES();
 
 int main(int argc, char** argv) {
+  // A closed output pipe must not kill a run (and lose its results): writes to it fail instead,
+  // and the streams below drop them.
+  std::signal(SIGPIPE, SIG_IGN);
+  stdout = soydem::cli::tolerate_closed_pipe(stdout, false);
+  stderr = soydem::cli::tolerate_closed_pipe(stderr, true);
   soydem::return_freed_memory_promptly();
   CLI::App app{"soydem - discrete element simulation of soybean seeds and other grains"};
   app.set_version_flag("--version", std::string("soydem ") + SOYDEM_VERSION);
@@ -37,7 +123,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return soydem::cli::parse_error(app, e, argc, argv);
   } catch (const soydem::Error& e) {
     std::fflush(stdout);
     fmt::print(stderr, "error: {}\n", e.what());

@@ -4,6 +4,7 @@
 #pragma once
 
 #include "cli/commands.hpp"
+#include "cli/out_dir.hpp"
 #include "soydem/rigs.hpp"
 #include "soydem/shapes.hpp"
 
@@ -24,7 +25,9 @@ struct RigCliArgs {
   std::map<std::string, std::string> values;  // parameter name -> option text
 };
 
-inline void add_rig_common_options(CLI::App* cmd, RigCliArgs& a, const char* default_out) {
+// `out_help` describes --out (what the command writes there).
+inline void add_rig_common_options(CLI::App* cmd, RigCliArgs& a, const char* default_out,
+                                   const char* out_help = "Output folder (VTK, PNG, summary.json)") {
   a.common.out_dir = default_out;
   cmd->add_option("--variety", a.common.variety, "Variety preset: S-42, J-17, Z-39")->capture_default_str();
   cmd->add_option("--model", a.common.model, "Particle model: 1b, 4b, yan-5, yan-9, yan-13, lv-*, xu-*")
@@ -33,9 +36,11 @@ inline void add_rig_common_options(CLI::App* cmd, RigCliArgs& a, const char* def
   cmd->add_option("--multi-contact", a.common.multi_contact, "Multiple sub-sphere contacts: sum | restitution")
       ->capture_default_str();
   cmd->add_option("--rolling", a.common.rolling, "Rolling friction: none | cdt | epsd")->capture_default_str();
-  cmd->add_option("--seed", a.common.seed, "Random seed (placement, sizes)")->capture_default_str();
+  cmd->add_option("--seed", a.common.seed, "Random seed (placement, sizes): an integer 0 .. 2^62")
+      ->check(seed_number())
+      ->capture_default_str();
   cmd->add_option("--threads", a.common.threads, "OpenMP threads (0: all cores)")->check(CLI::Range(0, 1024));
-  cmd->add_option("--out", a.common.out_dir, "Output folder (VTK, PNG, summary.json)")->capture_default_str();
+  cmd->add_option("--out", a.common.out_dir, out_help)->capture_default_str();
   cmd->add_flag("--quick", a.common.quick, "Reduced scale: fewer seeds and a smaller rig (tests, demos)");
   cmd->add_flag("--json", a.json, "Print the result as one JSON object");
   cmd->add_flag("--verbose", a.verbose, "Progress lines on standard error");
@@ -64,6 +69,11 @@ inline void apply_rig_values(RigCliArgs& a, rigs::RigParams& params) {
   a.common.quiet = !a.verbose;
   a.common.vtk = !a.no_vtk;
   a.common.pictures = !a.no_pictures;
+}
+
+// The rig's output folder (--out), checked and created before the rig runs.
+inline void prepare_rig_out_dir(const RigCliArgs& a) {
+  if (!a.common.out_dir.empty()) prepare_out_dir(a.common.out_dir, "--out");
 }
 
 inline void write_text_file(const std::string& path, const std::string& text) {

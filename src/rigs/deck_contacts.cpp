@@ -38,6 +38,14 @@ std::string deck_contact_config(const RigCommon& c, const RigParams& p, int inde
                         "release-height", "rest-speed", "sink-depth"})
     if (!(p.get(k) > 0)) throw Error(fmt::format("--{}: must be greater than zero", k));
   if (!(theta >= 0 && theta < 60)) throw Error(fmt::format("--incline: expected 0 to 60 deg, got {}", theta));
+  // The seed is released above the deck, which runs from its upper end (x = 0) over the box and
+  // the perforated section.
+  const double deck_length = p.get("box-length") + p.get("perforated-length");
+  const double release_x = p.get("release-x");
+  if (!(release_x > 0 && release_x < deck_length))
+    throw Error(fmt::format("--release-x: {:g} mm is not on the deck; expected more than 0 and less than {:g} mm "
+                            "(box-length + perforated-length) from its upper end",
+                            release_x * 1e3, deck_length * 1e3));
   const Quat q(Eigen::AngleAxisd(theta * kPi / 180, Vec3::UnitY()));
   const double r = detail::max_bounding_radius(c, 0.0);
   std::mt19937_64 rng(c.seed * 1000003ULL + static_cast<std::uint64_t>(index));

@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 
 namespace soydem::rigs {
@@ -44,6 +45,20 @@ std::string piling_config(const RigCommon& c, const RigParams& p) {
     if (!(p.get(k) > 0)) throw Error(fmt::format("--{}: must be greater than zero", k));
   const double L = p.get("box-length"), W = p.get("box-width"), H = p.get("box-height"), s = p.get("slot-length");
   if (!(s < 0.8 * L)) throw Error("--slot-length: the slot must be shorter than the box");
+  // The front view (box-length x box-height at pixels-per-mm) is rendered after the run: check
+  // its size now, against render_front_view's limit of 10^8 pixels, rather than after the run.
+  auto pixels = [&](double ppmm) {
+    return std::ceil(L * 1e3 * ppmm - 1e-9) * std::ceil(H * 1e3 * ppmm - 1e-9);
+  };
+  const double ppmm = p.get("pixels-per-mm");
+  if (!std::isfinite(ppmm) || pixels(ppmm) > 1e8) {
+    double most = std::floor(1e4 / std::sqrt(L * 1e3 * H * 1e3) * 1e3) / 1e3;  // to 0.001
+    while (most > 0.001 && pixels(most) > 1e8) most -= 0.001;
+    throw Error(fmt::format("--pixels-per-mm: {:g} gives a {:.0f} x {:.0f} pixel front view of the {:g} x {:g} mm "
+                            "box (box-length x box-height), more than 10^8 pixels; at most {:.3f} for this box",
+                            ppmm, std::ceil(L * 1e3 * ppmm - 1e-9), std::ceil(H * 1e3 * ppmm - 1e-9), L * 1e3,
+                            H * 1e3, most));
+  }
   const double n = p.get("particles");
   if (!(n >= 1)) throw Error("--particles: at least one seed");
   const double sd = p.get("size-sd");

@@ -42,7 +42,8 @@ SweepResult run_sweep(const std::string& rig, const RigCommon& c, const RigParam
   if (rig != "screening" && rig != "piling")
     throw Error(fmt::format("sweep: unknown rig '{}' (use screening or piling)", rig));
   if (values.empty()) throw Error("sweep: --values is empty");
-  if (!(tolerance > 0)) throw Error("sweep: --tolerance must be greater than zero");
+  if (!(tolerance > 0) || !std::isfinite(tolerance))
+    throw Error(fmt::format("sweep: --tolerance must be a number greater than zero, got {}", tolerance));
   if (!base.has(param)) {
     std::string names;
     for (const auto& p : base.all()) names += (names.empty() ? "" : ", ") + p.name;
