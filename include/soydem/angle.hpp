@@ -47,19 +47,25 @@ enum class SplitRule {
   centre,  // the middle column of the analysed image (crop = inner box, slot in the middle)
 };
 
+// Limits of the options (measure_piling_angle refuses values outside them): filter and kernel
+// apertures up to 255 px, pixel aspect 1/100 .. 100.
+inline constexpr int kMaxAperturePx = 255;
+inline constexpr double kMinPixelAspect = 0.01, kMaxPixelAspect = 100.0;
+
 struct AngleOptions {
   std::optional<int> threshold;  // fixed grey threshold 0..255; empty = Otsu
   bool invert = false;           // material is dark on a light background
   std::optional<cv::Rect> crop;  // analyse only this rectangle (x, y, width, height) in pixels
-  int median_px = 0;             // median-filter aperture before thresholding; 0 = auto, 1 = off
-  int morph_px = 0;              // opening+closing kernel diameter; 0 = auto, 1 = off
+  int median_px = 0;             // median-filter aperture before thresholding; 0 = auto, 1 = off, odd 3..255
+  int morph_px = 0;              // opening+closing kernel diameter; 0 = auto, 1 = off, 2..255
   // Connected components smaller than this fraction of the largest one are dropped (the two
   // heaps are separate components once the slot has drained, so both must be kept).
   double min_component_fraction = 0.1;
   double exclude_wall_fraction = 0.1;  // fraction of each slope's length dropped at the wall
   double exclude_slot_fraction = 0.1;  // ... and at the slot end
   SplitRule split = SplitRule::valley;
-  // Physical width / height of one pixel (1 = square pixels). Image x is multiplied by this.
+  // Physical width / height of one pixel (1 = square pixels), 0.01 .. 100. Image x is
+  // multiplied by this.
   double pixel_aspect = 1.0;
   int min_points = 10;  // fewest outline points a side may be fitted with
 };
@@ -89,7 +95,8 @@ struct AngleResult {
 
 // Measures both slopes of the image. `source` names the image in error messages.
 // Throws Error for an empty image, a crop outside the image, invalid options, no material,
-// material filling the image top (wrong --invert?), or a side with too few outline points.
+// material filling the image top (wrong --invert?), a side with too few outline points, or a
+// degenerate line fit (a non-finite angle, R^2 or residual).
 AngleResult measure_piling_angle(const cv::Mat& image, const AngleOptions& options,
                                  const std::string& source = "image");
 

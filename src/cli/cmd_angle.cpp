@@ -45,6 +45,7 @@ struct AngleArgs {
   double pixel_aspect = 1.0;
   int median_px = 0;
   int morph_px = 0;
+  double min_r2 = 0.5;
   bool json = false;
   std::string debug_image;
 };
@@ -62,9 +63,19 @@ void run_angle(const AngleArgs& a) {
   options.median_px = a.median_px;
   options.morph_px = a.morph_px;
 
+  if (!(a.min_r2 >= 0 && a.min_r2 <= 1)) throw Error(fmt::format("--min-r2 must be in [0, 1], got {}", a.min_r2));
+
   const cv::Mat image = read_angle_image(a.photo);
   const AngleResult result = measure_piling_angle(image, options, a.photo);
   if (!a.debug_image.empty()) write_angle_debug_image(a.debug_image, result);
+  // An outline that is no straight slope (noise, clutter, the wrong threshold) still gives a
+  // line; its R^2 says the line means nothing. Such a result is refused rather than printed.
+  for (const auto& [name, f] : {std::pair{"left", &result.left}, std::pair{"right", &result.right}})
+    if (!(f->r_squared >= a.min_r2))
+      throw Error(fmt::format(
+          "{}: the {} slope is not a straight line: R^2 = {:.3f} (at least {:g} needed, --min-r2), angle {:.2f} deg, "
+          "rms {:.2f} px over {} points; check --crop, --threshold and --invert with --debug-image",
+          a.photo, name, f->r_squared, a.min_r2, f->angle_deg, f->rms_residual_px, f->points));
 
   if (a.json) {
     fmt::print("{}\n", angle_result_to_json(result).dump(2));
@@ -94,9 +105,11 @@ const CommandRegistrar registrar("angle", [](CLI::App& app) {
   cmd->add_flag("--split-centre", args->split_centre,
                 "Split the slopes at the image centre instead of the valley");
   cmd->add_option("--pixel-aspect", args->pixel_aspect,
-                  "Physical pixel width / height (default 1, square pixels)");
-  cmd->add_option("--median", args->median_px, "Median filter aperture (0 auto, 1 off)");
-  cmd->add_option("--morph", args->morph_px, "Opening/closing kernel size (0 auto, 1 off)");
+                  "Physical pixel width / height, 0.01..100 (default 1, square pixels)");
+  cmd->add_option("--median", args->median_px, "Median filter aperture: 0 auto (default), 1 off, odd 3..255");
+  cmd->add_option("--morph", args->morph_px, "Opening/closing kernel size: 0 auto (default), 1 off, 2..255");
+  cmd->add_option("--min-r2", args->min_r2,
+                  "Refuse the result (exit 2) when a slope's fit has R^2 below this, 0..1 (default 0.5)");
   cmd->add_flag("--json", args->json, "Print one JSON object instead of the table");
   cmd->add_option("--debug-image", args->debug_image,
                   "Write the binarised image with outline and fitted lines to this file");

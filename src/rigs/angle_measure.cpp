@@ -28,18 +28,21 @@ void validate(const AngleOptions& o, const std::string& source) {
   };
   if (o.threshold && (*o.threshold < 0 || *o.threshold > 255))
     bad(fmt::format("threshold (--threshold) must be 0..255 or otsu, got {}", *o.threshold));
-  if (o.median_px < 0 || (o.median_px > 1 && o.median_px % 2 == 0))
-    bad(fmt::format("median_px must be 0 (auto), 1 (off) or an odd number >= 3, got {}",
-                    o.median_px));
-  if (o.morph_px < 0) bad(fmt::format("morph_px must be >= 0, got {}", o.morph_px));
+  if (o.median_px < 0 || o.median_px > kMaxAperturePx || (o.median_px > 1 && o.median_px % 2 == 0))
+    bad(fmt::format("median_px (--median) must be 0 (auto), 1 (off) or an odd number 3..{}, got {}",
+                    kMaxAperturePx, o.median_px));
+  if (o.morph_px < 0 || o.morph_px > kMaxAperturePx)
+    bad(fmt::format("morph_px (--morph) must be 0 (auto), 1 (off) or 2..{}, got {}", kMaxAperturePx,
+                    o.morph_px));
   if (!(o.min_component_fraction > 0 && o.min_component_fraction <= 1))
     bad(fmt::format("min_component_fraction must be in (0, 1], got {}",
                     o.min_component_fraction));
   for (auto [name, f] : {std::pair{"exclude_wall_fraction (--exclude)", o.exclude_wall_fraction},
                          std::pair{"exclude_slot_fraction (--exclude)", o.exclude_slot_fraction}})
     if (!(f >= 0 && f <= 0.45)) bad(fmt::format("{} must be in [0, 0.45], got {}", name, f));
-  if (!(o.pixel_aspect > 0) || !std::isfinite(o.pixel_aspect))
-    bad(fmt::format("pixel_aspect must be > 0, got {}", o.pixel_aspect));
+  if (!(o.pixel_aspect >= kMinPixelAspect && o.pixel_aspect <= kMaxPixelAspect))
+    bad(fmt::format("pixel_aspect (--pixel-aspect) must be in [{:g}, {:g}], got {}", kMinPixelAspect,
+                    kMaxPixelAspect, o.pixel_aspect));
   if (o.min_points < 2) bad(fmt::format("min_points must be >= 2, got {}", o.min_points));
 }
 
@@ -164,6 +167,12 @@ SlopeFit fit_slope(const char* side, int wall, int slot, int toward_wall,
   fit.rms_residual_px = std::sqrt(ss_perp / pts.size());
   // A perfectly flat, perfectly fitted outline has no variance to explain: call it R^2 = 1.
   fit.r_squared = ss_tot > 0 ? 1.0 - ss_res / ss_tot : (ss_res < 1e-12 ? 1.0 : 0.0);
+
+  if (!std::isfinite(fit.angle_deg) || !std::isfinite(fit.r_squared) || !std::isfinite(fit.rms_residual_px))
+    throw Error(fmt::format(
+        "{}: the line fitted to the {} slope is degenerate (angle {}, R^2 {}, rms {} px over {} points); "
+        "check --pixel-aspect, --crop and --threshold",
+        source, side, fit.angle_deg, fit.r_squared, fit.rms_residual_px, fit.points));
 
   auto row_at = [&](int c) {
     const double x = c * o.pixel_aspect;

@@ -120,4 +120,37 @@ TEST_F(AngleCli, UserErrorsExitWithStatus2AndNameTheCause) {
   EXPECT_NE(err_.find("--exclude"), std::string::npos) << err_;
 }
 
+// Option values outside their ranges are refused naming the option (they used to fail an
+// OpenCV assertion, exhaust memory or print NaN), and so is an outline that is no slope.
+TEST_F(AngleCli, OptionRangesAndMeaninglessFitsAreRefused) {
+  EXPECT_EQ(run("angle '" + photo_ + "' --median 511"), 2);
+  EXPECT_NE(err_.find("--median"), std::string::npos) << err_;
+  EXPECT_NE(err_.find("255"), std::string::npos) << err_;
+  EXPECT_EQ(run("angle '" + photo_ + "' --morph 100000"), 2);
+  EXPECT_NE(err_.find("--morph"), std::string::npos) << err_;
+  EXPECT_EQ(err_.find("internal error"), std::string::npos) << err_;
+  for (const char* aspect : {"1e300", "1e-300", "nan", "inf", "0"}) {
+    EXPECT_EQ(run("angle '" + photo_ + "' --json --pixel-aspect " + aspect), 2) << aspect << ": " << out_;
+    EXPECT_NE(err_.find("--pixel-aspect"), std::string::npos) << aspect << ": " << err_;
+    EXPECT_EQ(out_.find("nan"), std::string::npos) << out_;
+    EXPECT_EQ(out_.find("null"), std::string::npos) << out_;
+  }
+  EXPECT_EQ(run("angle '" + photo_ + "' --min-r2 2"), 2);
+  EXPECT_NE(err_.find("--min-r2"), std::string::npos) << err_;
+  // The limits themselves are accepted.
+  EXPECT_EQ(run("angle '" + photo_ + "' --median 255 --morph 255 --pixel-aspect 100 --json"), 0) << err_;
+
+  // Pure noise: no straight slope, so no angle.
+  cv::Mat noise(400, 440, CV_8UC1);
+  cv::randu(noise, 0, 256);
+  const std::string noisy = (dir_ / "noise.png").string();
+  ASSERT_TRUE(cv::imwrite(noisy, noise));
+  EXPECT_EQ(run("angle '" + noisy + "' --median 1 --morph 1"), 2) << out_;
+  EXPECT_NE(err_.find("R^2"), std::string::npos) << err_;
+  EXPECT_NE(err_.find("noise.png"), std::string::npos) << err_;
+  EXPECT_EQ(out_.find("mean"), std::string::npos) << out_;
+  // The clean image passes the default rule.
+  EXPECT_EQ(run("angle '" + photo_ + "'"), 0) << err_;
+}
+
 }  // namespace
