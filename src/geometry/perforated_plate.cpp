@@ -13,6 +13,7 @@
 namespace soydem {
 
 namespace {
+constexpr std::size_t kMaxPlateHoles = 200000;  // docs/geometry.md
 constexpr double kEps = 1e-9;  // relative slack for "the hole fits" decisions
 }
 
@@ -48,6 +49,18 @@ PerforatedPlateShape::PerforatedPlateShape(const PerforatedPlateParams& params) 
   row_max_ = y_room >= -kEps * p_.width
                  ? static_cast<long>(std::floor(std::max(y_room, 0.0) / row_spacing_ + kEps))
                  : -1;
+  // Refused before anything is sized by it (docs/geometry.md): a plate of a million holes
+  // grew past 7 GB in its surface and outputs; the rigs' plates have a few hundred to a few
+  // thousand.
+  const double rows_d = y_room >= -kEps * p_.width ? 2 * std::floor(std::max(y_room, 0.0) / row_spacing_ + kEps) + 1 : 0;
+  const double per_row_d = std::floor((p_.perforated_x1 - p_.perforated_x0) / p_.pitch) + 1;
+  if (rows_d > static_cast<double>(kMaxPlateHoles) ||
+      (p_.perforated_x1 - p_.perforated_x0 >= p_.hole_diameter && rows_d * per_row_d > 2.0 * kMaxPlateHoles))
+    throw Error(fmt::format(
+        "perforated plate: about {:.3g} holes ({:.3g} rows of up to {:.3g}), more than the {} a plate may have "
+        "(hole diameter {:g} m, pitch {:g} m on {:g} x {:g} m: check the units)",
+        rows_d * per_row_d, rows_d, per_row_d, kMaxPlateHoles, p_.hole_diameter, p_.pitch,
+        p_.perforated_x1 - p_.perforated_x0, p_.width));
   const long rows = row_max_ >= 0 ? 2 * row_max_ + 1 : 0;
   k_min_.assign(rows, 0);
   k_max_.assign(rows, -1);
@@ -64,6 +77,11 @@ PerforatedPlateShape::PerforatedPlateShape(const PerforatedPlateParams& params) 
     if (k_max_[i] >= k_min_[i]) total += static_cast<std::size_t>(k_max_[i] - k_min_[i] + 1);
   }
   hole_count_ = total;
+  if (hole_count_ > kMaxPlateHoles)
+    throw Error(fmt::format(
+        "perforated plate: {} holes, more than the {} a plate may have (hole diameter {:g} m, pitch {:g} m on "
+        "{:g} x {:g} m: check the units)",
+        hole_count_, kMaxPlateHoles, p_.hole_diameter, p_.pitch, p_.perforated_x1 - p_.perforated_x0, p_.width));
   if (hole_count_ > (0x7FFFFFFFull - kHoleBase) / 8)
     throw Error("perforated plate: too many holes for 32-bit feature ids");
   // The closed slab as 12 triangles: only its side faces, edges and corners are used.

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <sstream>
@@ -52,7 +53,25 @@ bool degenerate(const Triangle& t) {
   return !(e0.cross(e1).norm() > 1e-12 * longest2) || longest2 == 0;
 }
 
+// Larger STL files are refused before they are read (docs/geometry.md): 1 GiB is about
+// 21 million binary triangles, far beyond a wall mesh the contact search can use.
+constexpr std::uintmax_t kMaxStlBytes = std::uintmax_t(1) << 30;
+
 std::string read_file_bytes(const std::string& path) {
+  // A directory, a device (/dev/zero, /dev/urandom) or a pipe is no STL: reading one fails
+  // deep inside the stream library or never ends.
+  std::error_code ec;
+  const auto st = std::filesystem::status(path, ec);
+  if (!ec && std::filesystem::exists(st)) {
+    if (std::filesystem::is_directory(st))
+      throw Error(fmt::format("STL file '{}': is a directory, not an STL file", path));
+    if (!std::filesystem::is_regular_file(st))
+      throw Error(fmt::format("STL file '{}': not a regular file (a device, pipe or socket), not an STL file", path));
+    const std::uintmax_t size = std::filesystem::file_size(path, ec);
+    if (!ec && size > kMaxStlBytes)
+      throw Error(fmt::format("STL file '{}': {} bytes, more than the {} bytes (1 GiB) a wall mesh may have", path,
+                              size, kMaxStlBytes));
+  }
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(fmt::format("STL file '{}': cannot open it (missing or unreadable)", path));
   std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());

@@ -3,10 +3,13 @@
 #include "soydem/shapes.hpp"
 #include "soydem/shapes_wall.hpp"
 #include "rigs/config_sections.hpp"
+#include "engine/contact_key.hpp"
 
 #include <fmt/core.h>
 
 #include <algorithm>
+#include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -14,6 +17,10 @@
 namespace soydem {
 
 namespace {
+
+// The most steps a run may take (docs/config.md): 1e10 steps of a single particle are hours;
+// more means a time step or duration in the wrong unit, or a run that would never end.
+constexpr double kMaxRunSteps = 1e10;
 
 std::map<std::string, WallTypeParser>& wall_types() {
   static std::map<std::string, WallTypeParser> m;
@@ -25,41 +32,90 @@ std::map<std::string, TemplateParser>& template_sources() {
 }
 
 // Sets node[path] = value (YAML text), creating maps on the way; list indices by number.
+// Errors name the override as where() does ("FILE, --set KEY=VALUE: 'key': message").
 void apply_override(YAML::Node root, const std::string& path, const std::string& value, const std::string& file) {
+  auto fail = [&](const std::string& key, const std::string& message) -> Error {
+    return Error(fmt::format("{}, --set {}={}: '{}': {}", file, path, value, key.empty() ? path : key, message));
+  };
   std::vector<std::string> parts;
-  std::stringstream ss(path);
-  for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
-  if (parts.empty()) throw Error(fmt::format("{}: empty override key", file));
+  {
+    std::size_t b = 0;
+    for (;;) {
+      const std::size_t e = path.find('.', b);
+      parts.push_back(path.substr(b, e == std::string::npos ? std::string::npos : e - b));
+      if (e == std::string::npos) break;
+      b = e + 1;
+    }
+  }
+  for (const auto& p : parts)
+    if (p.empty()) throw fail(path, "empty key in the dotted path (two dots, or a dot at an end)");
   YAML::Node value_node;
   try {
     value_node = YAML::Load(value);
   } catch (const YAML::Exception& e) {
-    throw Error(fmt::format("override {}={}: the value is not valid YAML: {}", path, value, e.msg));
+    throw fail(path, fmt::format("the value is not valid YAML: {}", e.msg));
   }
+  // An empty value would read as an absent key ("missing required key", at a line of the file).
+  if (!value_node.IsDefined() || value_node.IsNull())
+    throw fail(path, "the value is empty (write KEY=VALUE with a value; '' for an empty text)");
+  // A list index: digits only (stoul took "-1" for 18446744073709551615).
+  auto index_of = [&](const YAML::Node& list, const std::string& key, const std::string& at) {
+    const bool digits = !key.empty() && key.size() < 10 &&
+                        std::all_of(key.begin(), key.end(), [](char c) { return c >= '0' && c <= '9'; });
+    if (!digits)
+      throw fail(at, fmt::format("'{}' is a list: '{}' is not an index (use 0 to {})", at.substr(0, at.rfind('.')),
+                                 key, list.size() == 0 ? 0 : list.size() - 1));
+    const std::size_t idx = std::stoul(key);
+    if (idx >= list.size())
+      throw fail(at, fmt::format("index {} is beyond the list '{}' of {} item(s)", idx, at.substr(0, at.rfind('.')),
+                                 list.size()));
+    return idx;
+  };
   std::vector<YAML::Node> chain{root};
-  for (std::size_t i = 0; i + 1 < parts.size(); ++i) {
+  std::string at;  // dotted path of the node reached
+  for (std::size_t i = 0; i < parts.size(); ++i) {
     YAML::Node cur = chain.back();
     const std::string& key = parts[i];
+    const std::string parent_at = at;
+    at = at.empty() ? key : at + "." + key;
+    if (cur.IsScalar())
+      throw fail(at, fmt::format("'{}' is a single value, not a section: it has no key '{}'", parent_at, key));
+    const bool last = i + 1 == parts.size();
     if (cur.IsSequence()) {
-      std::size_t idx = 0;
-      try {
-        idx = std::stoul(key);
-      } catch (...) {
-        throw Error(fmt::format("override {}: '{}' is a list, '{}' is not an index", path, key, key));
-      }
-      if (idx >= cur.size()) throw Error(fmt::format("override {}: index {} is beyond the list", path, idx));
-      chain.push_back(cur[idx]);
+      const std::size_t idx = index_of(cur, key, at);
+      if (last) cur[idx] = value_node;
+      else chain.push_back(cur[idx]);
     } else {
-      chain.push_back(cur[key]);
+      if (last) cur[key] = value_node;
+      else chain.push_back(cur[key]);
     }
   }
-  YAML::Node parent = chain.back();
-  if (parent.IsSequence()) {
-    const std::size_t idx = std::stoul(parts.back());
-    if (idx >= parent.size()) throw Error(fmt::format("override {}: index {} is beyond the list", path, idx));
-    parent[idx] = value_node;
-  } else {
-    parent[parts.back()] = value_node;
+}
+
+// yaml-cpp keeps both entries of a key written twice in one map and finds the first: a
+// second `duration:` or a second `contact:` section had no effect. Refused with both lines.
+// A map reached twice through an alias is checked once (by its position in the file).
+void check_duplicate_keys(const YAML::Node& node, const std::string& path, const std::string& file,
+                          std::set<std::pair<int, int>>& seen_maps) {
+  if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i)
+      check_duplicate_keys(node[i], path.empty() ? std::to_string(i) : fmt::format("{}.{}", path, i), file, seen_maps);
+    return;
+  }
+  if (!node.IsMap()) return;
+  const YAML::Mark mark = node.Mark();
+  if (mark.line >= 0 && !seen_maps.insert({mark.pos, mark.line}).second) return;
+  std::map<std::string, int> first_line;
+  for (auto it = node.begin(); it != node.end(); ++it) {
+    if (!it->first.IsScalar()) continue;
+    const std::string key = it->first.Scalar();
+    const std::string at = path.empty() ? key : path + "." + key;
+    const int line = it->first.Mark().line + 1;
+    auto [prev, fresh] = first_line.emplace(key, line);
+    if (!fresh)
+      throw Error(fmt::format("{}:{}: '{}': the key '{}' is given twice in the same map (lines {} and {}); remove one",
+                              file, line, at, key, prev->second, line));
+    check_duplicate_keys(it->second, at, file, seen_maps);
   }
 }
 
@@ -143,7 +199,14 @@ Motion read_motion(const ConfigNode& n) {
       s.check_keys({"start", "velocity", "distance"});
       const Vec3 v = s.vec3("velocity");
       if (!(v.norm() > 0)) s.at("velocity").fail("a move by a distance needs a non-zero velocity");
-      return Motion::translate_by(s.number("start", 0.0), v, s.length("distance")).segments();
+      const double start = s.number("start", 0.0), distance = s.length("distance");
+      if (!(distance >= 0)) s.at("distance").fail(fmt::format("the distance must not be negative, got {} m (the "
+                                                             "velocity gives the direction)", distance));
+      try {
+        return Motion::translate_by(start, v, distance).segments();
+      } catch (const Error& e) {
+        s.fail(e.what());
+      }
     }
     s.check_keys({"start", "end", "velocity", "angular_velocity", "pivot"});
     MotionSegment m;
@@ -166,7 +229,11 @@ Motion read_motion(const ConfigNode& n) {
   } else {
     all = segment(n);
   }
-  return Motion(all);
+  try {
+    return Motion(all);
+  } catch (const Error& e) {
+    n.fail(e.what());  // e.g. overlapping segments: "motion segment 2: ..."
+  }
 }
 
 unsigned read_box_faces(const ConfigNode& n) {
@@ -189,6 +256,24 @@ std::string resolve_path(const ConfigNode& n, const std::string& p) {
   namespace fs = std::filesystem;
   if (fs::path(p).is_absolute()) return p;
   return (fs::path(n.file()).parent_path() / p).string();
+}
+
+// Why the file at `path` cannot be read as a table or config ("" when it may): a directory
+// gives a stream error deep in the library, a device (/dev/zero, /dev/urandom) never ends. A
+// pipe is allowed (`<(...)`); a missing file is left to the reader, whose message says so.
+std::string not_a_file(const std::string& path) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::file_status st = fs::status(path, ec);
+  if (ec || !fs::exists(st)) return {};
+  if (fs::is_directory(st)) return "is a directory";
+  if (fs::is_character_file(st) || fs::is_block_file(st)) return "is a device, not a regular file";
+  return {};
+}
+
+void require_regular_file(const ConfigNode& n, const std::string& path, const char* what) {
+  const std::string why = not_a_file(path);
+  if (!why.empty()) n.fail(fmt::format("'{}' {}: not a {} file", path, why, what));
 }
 
 // Reads the path at `key` relative to the config file and records it as an absolute path.
@@ -324,11 +409,16 @@ BodyTemplate read_template(const std::string& name, const ConfigNode& t, Scenari
   }
   if (t.has("spheres") || t.has("spheres_csv")) {
     t.check_keys({"material", "spheres", "spheres_csv", "unit", "mass_convention"});
+    // A table's numbers carry no unit, and `soydem model --spheres-csv` demands --unit for the
+    // same table: so does the config (a default of metres read a table in mm as 1000x too big).
+    if (t.has("spheres_csv") && !t.has("unit"))
+      t.at("spheres_csv").fail("a sphere table needs its unit: add 'unit: mm' (or m, cm) to the template");
     const LengthUnit unit = parse_length_unit(t.string("unit", "m"), t.where() + ": '" + t.path() + ".unit'");
     std::vector<SubSphere> spheres;
     std::string source = t.where();
     if (t.has("spheres_csv")) {
       source = read_path(t, "spheres_csv");
+      require_regular_file(t.at("spheres_csv"), source, "sphere table");
       spheres = read_sphere_table(source, unit);
     } else {
       for (const auto& row : t.at("spheres").items()) {
@@ -507,6 +597,10 @@ Scenario load_scenario_text(const std::string& text, const std::string& name,
     throw Error(fmt::format("{}: cannot read YAML: {}", name, e.msg));
   }
   if (!root.IsMap()) throw Error(fmt::format("{}: a scenario must be a YAML map of sections", name));
+  {
+    std::set<std::pair<int, int>> seen_maps;
+    check_duplicate_keys(root, "", name, seen_maps);
+  }
   for (const auto& [k, v] : overrides) apply_override(root, k, v, name);
 
   auto resolved = std::make_shared<nlohmann::ordered_json>();  // filled as the sections are read
@@ -567,7 +661,13 @@ Scenario load_scenario_text(const std::string& text, const std::string& name,
   // --- materials: presets first, then explicit ones ---
   if (auto p = top.find("presets")) {
     for (const auto& item : p->items()) {
-      const VarietyPreset& v = find_variety(item.as_string());
+      const VarietyPreset* found = nullptr;
+      try {
+        found = &find_variety(item.as_string());
+      } catch (const Error& e) {
+        item.fail(e.what());
+      }
+      const VarietyPreset& v = *found;
       if (sim.materials().find(kSoybeanMaterial)) item.fail("only one variety preset can be loaded per scenario");
       add_preset_materials(sim.materials(), v);
     }
@@ -637,6 +737,33 @@ Scenario load_scenario_text(const std::string& text, const std::string& name,
     }
   }
 
+  // --- the number of bodies, before any is made: listed particles and every factory's count
+  // (a rate factory's too) against the engine's limit. Seven factories of 2 million died of
+  // std::bad_alloc, twenty reached add_body's limit after 4 GB and 13 s, naming no key. ---
+  {
+    std::uint64_t total = 0;
+    const YAML::Node plist = root["particles"];
+    if (plist.IsSequence()) total = plist.size();
+    if (total > engine::kMaxBodies)
+      top.at("particles").fail(fmt::format("{} particles, more than the {} bodies the engine can hold", total,
+                                           engine::kMaxBodies));
+    const YAML::Node flist = root["factories"];
+    if (flist.IsSequence())
+      for (std::size_t i = 0; i < flist.size(); ++i) {
+        const YAML::Node c = flist[i].IsMap() ? flist[i]["count"] : YAML::Node();
+        if (!c.IsDefined() || !c.IsScalar()) continue;  // the factory reader reports it
+        char* end = nullptr;
+        const double v = std::strtod(c.Scalar().c_str(), &end);
+        if (end == c.Scalar().c_str() || !(v > 0) || !std::isfinite(v)) continue;
+        total += static_cast<std::uint64_t>(std::min(v, 1e12));
+        if (total > engine::kMaxBodies)
+          top.at("factories").items()[i].at("count").fail(fmt::format(
+              "with this factory the scenario has {} bodies (listed particles and factory counts so far), more "
+              "than the {} the engine can hold",
+              total, engine::kMaxBodies));
+      }
+  }
+
   // --- explicitly listed particles ---
   if (auto p = top.find("particles")) {
     for (const auto& node : p->items()) {
@@ -685,12 +812,61 @@ Scenario load_scenario_text(const std::string& text, const std::string& name,
     if ((out.region_interval > 0 || !out.region_times.empty()) && sc.regions.empty() && sc.sinks.empty())
       o.at("regions").fail("there are no regions or sinks to count (add a 'regions:' or 'sinks:' section)");
   }
+  // Every pair of materials that can meet needs coefficients (as prepare() demands): named at
+  // the template's material key, with the template or wall it meets (prepare() named neither).
+  {
+    auto material_node = [&](const ConfigNode& n) { return n.has("material") ? n.at("material") : n; };
+    const MaterialTable& mats = sim.materials();
+    auto missing = [&](const ConfigNode& at, int a, int b, const std::string& what) {
+      at.fail(fmt::format("no interaction coefficients for the material pair {} - {} ({}): add "
+                          "'- {{materials: [{}, {}], restitution: ..., friction: ...}}' to interactions",
+                          mats[a].name, mats[b].name, what, mats[a].name, mats[b].name));
+    };
+    std::vector<std::pair<std::string, int>> tmpl(template_index.begin(), template_index.end());
+    std::sort(tmpl.begin(), tmpl.end(), [](const auto& x, const auto& y) { return x.second < y.second; });
+    for (std::size_t i = 0; i < tmpl.size(); ++i) {
+      const int ma = sim.templates()[tmpl[i].second].material;
+      const ConfigNode tn = material_node(top.at("templates").at(tmpl[i].first));
+      for (std::size_t j = i; j < tmpl.size(); ++j) {
+        const int mb = sim.templates()[tmpl[j].second].material;
+        if (!mats.has_pair(ma, mb))
+          missing(tn, ma, mb,
+                  i == j ? fmt::format("template '{}' meets itself", tmpl[i].first)
+                         : fmt::format("templates '{}' and '{}' meet", tmpl[i].first, tmpl[j].first));
+      }
+      const auto& groups = sim.wall_groups();
+      for (std::size_t g = 0; g < groups.size(); ++g)
+        if (!mats.has_pair(ma, groups[g].material))
+          missing(tn, ma, groups[g].material,
+                  fmt::format("template '{}' meets wall '{}'", tmpl[i].first, groups[g].name));
+    }
+  }
   // Check now that every pair has coefficients and the time step is acceptable, so the
   // error names the config instead of surfacing mid-run.
   try {
     sim.prepare();
   } catch (const Error& e) {
     throw Error(fmt::format("{}: {}", name, e.what()));
+  }
+  // The number of steps, now that the time step is known: a duration shorter than one step did
+  // nothing and exited 0; a step so small that the run cannot end in any wall time (1e-300 s,
+  // an automatic step from a density of 1e-300 or a stiffness of 1e300) ran for ever.
+  {
+    const double dt = sim.dt();
+    const TimeStepInfo& info = sim.time_step_info();
+    const bool user_step = simn.has("time_step") && simn.yaml()["time_step"].Scalar() != "auto";
+    const std::string how =
+        user_step ? "simulation.time_step" : fmt::format("chosen automatically: {}", info.method);
+    const ConfigNode dur = simn.at("duration");
+    if (sc.duration < dt)
+      dur.fail(fmt::format("the duration {:g} s is shorter than one time step ({:g} s, {}): the run would do nothing",
+                           sc.duration, dt, how));
+    const double steps = sc.duration / dt;
+    if (!(steps <= kMaxRunSteps))
+      (user_step ? simn.at("time_step") : dur)
+          .fail(fmt::format("{:.3g} s at a time step of {:.3g} s ({}) is {:.3g} steps, more than the {:.0e} a run may "
+                            "take (simulation.duration / simulation.time_step; docs/config.md)",
+                            sc.duration, dt, how, steps, kMaxRunSteps));
   }
   // The skin the engine uses (prepare() applies its rule for skin 0).
   simn.record("skin", sim.skin());
@@ -706,6 +882,8 @@ Scenario load_scenario_text(const std::string& text, const std::string& name,
 }
 
 Scenario load_scenario_file(const std::string& path, const std::vector<std::pair<std::string, std::string>>& overrides) {
+  if (const std::string why = not_a_file(path); !why.empty())
+    throw Error(fmt::format("{}: {}, not a scenario file", path, why));
   std::ifstream in(path);
   if (!in) throw Error(fmt::format("{}: cannot open the scenario file", path));
   std::stringstream ss;

@@ -117,6 +117,17 @@ std::vector<BrokenCase> cases() {
        "unknown box face 'top'", 11},
       {"missing_stl", replace(b, "type: plane, point: [0, 0, 0], normal: [0, 0, 1]", "type: stl, file: nope.stl"),
        "nope.stl", 0},
+      // Not a file: a directory gave a stream-library error (exit 3), /dev/zero std::bad_alloc.
+      {"stl_is_a_directory", replace(b, "type: plane, point: [0, 0, 0], normal: [0, 0, 1]", "type: stl, file: /tmp"),
+       "'walls.0.file': STL file '/tmp': is a directory", 11},
+      {"stl_is_a_device", replace(b, "type: plane, point: [0, 0, 0], normal: [0, 0, 1]", "type: stl, file: /dev/zero"),
+       "'walls.0.file': STL file '/dev/zero': not a regular file", 11},
+      {"csv_is_a_directory", replace(b, "ball: {material: glass, sphere: {radius: 0.01}}",
+                                     "ball: {material: glass, spheres_csv: /tmp, unit: mm}"),
+       "'templates.ball.spheres_csv': '/tmp' is a directory", 9},
+      {"csv_is_a_device", replace(b, "ball: {material: glass, sphere: {radius: 0.01}}",
+                                  "ball: {material: glass, spheres_csv: /dev/zero, unit: mm}"),
+       "'templates.ball.spheres_csv': '/dev/zero' is a device", 9},
       {"plate_pitch_small", replace(b, "type: plane, point: [0, 0, 0], normal: [0, 0, 1]",
                                     "type: perforated_plate, length: 0.5, width: 0.1, hole_diameter: 8 mm, pitch: 7 mm"),
        "pitch must be larger", 11},
@@ -140,6 +151,57 @@ std::vector<BrokenCase> cases() {
       {"outputs_snapshot_after_end", b + "outputs: {snapshots: [0.5]}\n", "must lie in [0, 0.001]", 14},
       {"time_step_text", replace(b, "  duration: 0.001", "  duration: 0.001\n  time_step: soon"),
        "expected a number, got 'soon'", 3},
+      // A key written twice in one map: the first silently won.
+      {"duplicate_duration", replace(b, "  duration: 0.001", "  duration: 0.001\n  duration: 0.002"),
+       "'simulation.duration': the key 'duration' is given twice in the same map (lines 2 and 3)", 3},
+      {"duplicate_section", b + "contact: {law: hertz}\ncontact: {law: linear}\n",
+       "'contact': the key 'contact' is given twice in the same map (lines 14 and 15)", 15},
+      {"duplicate_flow_key", replace(b, "radius: 0.01}", "radius: 0.01, radius: 0.02}"),
+       "'templates.ball.sphere.radius': the key 'radius' is given twice", 9},
+      {"duplicate_template",
+       replace(b, "  ball: {material: glass, sphere: {radius: 0.01}}",
+               "  ball: {material: glass, sphere: {radius: 0.01}}\n  ball: {material: glass, sphere: {radius: 0.02}}"),
+       "'templates.ball': the key 'ball' is given twice in the same map (lines 9 and 10)", 10},
+      {"duplicate_in_list_item", replace(b, "{template: ball, position: [0, 0, 0.02]}",
+                                         "{template: ball, position: [0, 0, 0.02], position: [0, 0, 0.05]}"),
+       "'particles.0.position': the key 'position' is given twice", 13},
+      // Runs that would do nothing or never end: the step count against the duration.
+      {"duration_below_one_step", replace(b, "  duration: 0.001", "  duration: 1.0e-10\n  time_step: 1.0e-9"),
+       "'simulation.duration': the duration 1e-10 s is shorter than one time step (1e-09 s, simulation.time_step)", 2},
+      {"duration_below_auto_step", replace(b, "  duration: 0.001", "  duration: 1.0e-12"),
+       "is shorter than one time step", 2},
+      {"time_step_tiny", replace(b, "  duration: 0.001", "  duration: 0.001\n  time_step: 1.0e-300"),
+       "'simulation.time_step': 0.001 s at a time step of 1e-300 s (simulation.time_step) is 1e+297 steps, more than "
+       "the 1e+10 a run may take",
+       3},
+      {"duration_too_many_steps", replace(b, "  duration: 0.001", "  duration: 100000\n  time_step: 5.0e-9"),
+       "is 2e+13 steps, more than the 1e+10", 3},
+      {"density_tiny_auto_step", replace(b, "density: 2800", "density: 1.0e-300"),
+       "'simulation.duration': 0.001 s at a time step of", 2},
+      {"linear_stiffness_huge_auto_step",
+       replace(b, "friction: 0.3}", "friction: 0.3, normal_stiffness: 1.0e300}") + "contact: {law: linear}\n",
+       "chosen automatically", 2},
+      // Errors that named no file, key or line.
+      {"preset_unknown", b + "presets: [J-99]\n", "'presets.0': unknown soybean variety 'J-99'", 14},
+      {"motion_negative_distance",
+       replace(b, "material: glass}\nparticles", "material: glass, motion: {velocity: [0, 0, 1], distance: -1 mm}}\nparticles"),
+       "'walls.0.motion.distance': the distance must not be negative", 11},
+      {"motion_segments_overlap",
+       replace(b, "material: glass}\nparticles",
+               "material: glass, motion: [{start: 0, end: 1, velocity: [0, 0, 1]}, {start: 0.5, end: 2, velocity: [0, 0, 1]}]}\nparticles"),
+       "'walls.0.motion': motion segments overlap in time", 11},
+      {"missing_pair_named_at_the_template",
+       replace(b, "interactions:\n  - {materials: [glass, glass], restitution: 0.5, friction: 0.3}\n", ""),
+       "'templates.ball.material': no interaction coefficients for the material pair glass - glass (template 'ball' "
+       "meets itself)",
+       7},
+      {"missing_wall_pair",
+       replace(replace(b, "poisson_ratio: 0.2}", "poisson_ratio: 0.2}\n  steel: {density: 7850, youngs_modulus: 2e11, poisson_ratio: 0.3}"),
+               "normal: [0, 0, 1], material: glass}", "normal: [0, 0, 1], material: steel}"),
+       "no interaction coefficients for the material pair glass - steel (template 'ball' meets wall 'floor')", 10},
+      {"csv_without_unit", replace(b, "ball: {material: glass, sphere: {radius: 0.01}}",
+                                   "ball: {material: glass, spheres_csv: clump.csv}"),
+       "'templates.ball.spheres_csv': a sphere table needs its unit", 9},
       // sinks
       {"sinks_not_list", b + "sinks: {drain: 1}\n", "expected a list", 14},
       {"sink_without_shape", b + "sinks:\n  - {name: drain}\n", "a sink needs 'plane", 15},
@@ -185,6 +247,14 @@ std::vector<BrokenCase> cases() {
       {"factory_region_too_small",
        b + "factories:\n  - {template: ball, count: 50, region: {lo: [0, 0, 0.1], hi: [0.05, 0.05, 0.15]}}\n",
        "factory", 15},
+      // More bodies than the engine holds: refused at the count that crosses the limit, before
+      // any is made (it died of std::bad_alloc, or after 4 GB, naming no key).
+      {"factories_beyond_body_limit", b + "factories:\n" + "  - {template: ball, count: 2000000, method: lattice, region: {lo: [0, 0, 0.1], hi: [0.05, 0.05, 0.15]}}\n  - {template: ball, count: 2000000, method: lattice, region: {lo: [0, 0, 0.1], hi: [0.05, 0.05, 0.15]}}\n  - {template: ball, count: 2000000, method: lattice, region: {lo: [0, 0, 0.1], hi: [0.05, 0.05, 0.15]}}\n  - {template: ball, count: 2000000, method: lattice, region: {lo: [0, 0, 0.1], hi: [0.05, 0.05, 0.15]}}\n  - {template: ball, count: 2000000, method: lattice, region: {lo: [0, 0, 0.1], hi: [0.05, 0.05, 0.15]}}\n  - {template: ball, count: 2000000, method: lattice, region: {lo: [0, 0, 0.1], hi: [0.05, 0.05, 0.15]}}\n  - {template: ball, count: 2000000, method: lattice, region: {lo: [0, 0, 0.1], hi: [0.05, 0.05, 0.15]}}\n  - {template: ball, count: 2000000, method: lattice, region: {lo: [0, 0, 0.1], hi: [0.05, 0.05, 0.15]}}\n  - {template: ball, count: 2000000, method: lattice, region: {lo: [0, 0, 0.1], hi: [0.05, 0.05, 0.15]}}\n",
+       "'factories.8.count': with this factory the scenario has 18000001 bodies", 23},
+      {"plate_too_many_holes", replace(b, "type: plane, point: [0, 0, 0], normal: [0, 0, 1]",
+                                       "type: perforated_plate, length: 0.1, width: 0.05, hole_diameter: 0.05 mm, "
+                                       "pitch: 0.1 mm, lattice: square"),
+       "more than the 200000 a plate may have", 11},
   };
 }
 
@@ -256,6 +326,51 @@ TEST(BrokenConfig, ABadOverrideIsNamedAsTheOverride) {
   EXPECT_NE(line_kept.find("base.yaml:5: 'materials.glass.density'"), std::string::npos) << line_kept;
 }
 
+// Overrides that cannot be applied: into a single value (it was yaml-cpp's "operator[] call on
+// a scalar", exit 3), a negative index ("index 18446744073709551615"), an empty value (reported
+// as a missing key at a line of the file).
+TEST(BrokenConfig, AnOverrideThatCannotBeAppliedIsNamed) {
+  auto message_of = [](const std::string& key, const std::string& value) {
+    try {
+      load_scenario_text(kBase, "base.yaml", {{key, value}});
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  const std::string into_scalar = message_of("simulation.duration.x", "1");
+  EXPECT_NE(into_scalar.find("base.yaml, --set simulation.duration.x=1: 'simulation.duration.x': "
+                             "'simulation.duration' is a single value, not a section"),
+            std::string::npos)
+      << into_scalar;
+  const std::string negative = message_of("particles.-1.velocity", "[0, 0, 1]");
+  EXPECT_NE(negative.find("base.yaml, --set particles.-1.velocity=[0, 0, 1]: 'particles.-1': 'particles' is a list: "
+                          "'-1' is not an index"),
+            std::string::npos)
+      << negative;
+  EXPECT_EQ(negative.find("18446744073709551615"), std::string::npos) << negative;
+  const std::string beyond = message_of("particles.5.velocity", "[0, 0, 1]");
+  EXPECT_NE(beyond.find("--set particles.5.velocity=[0, 0, 1]: 'particles.5': index 5 is beyond the list"),
+            std::string::npos)
+      << beyond;
+  const std::string last_not_index = message_of("particles.x", "1");
+  EXPECT_NE(last_not_index.find("'particles.x': 'particles' is a list: 'x' is not an index"), std::string::npos)
+      << last_not_index;
+  const std::string empty = message_of("simulation.duration", "");
+  EXPECT_NE(empty.find("base.yaml, --set simulation.duration=: 'simulation.duration': the value is empty"),
+            std::string::npos)
+      << empty;
+  const std::string dots = message_of("simulation..duration", "1");
+  EXPECT_NE(dots.find("empty key in the dotted path"), std::string::npos) << dots;
+  const std::string bad_yaml = message_of("simulation.duration", "[1");
+  EXPECT_NE(bad_yaml.find("base.yaml, --set simulation.duration=[1: 'simulation.duration': the value is not valid YAML"),
+            std::string::npos)
+      << bad_yaml;
+  // Still fine: a new key in a new section, a list item by index.
+  EXPECT_NO_THROW(load_scenario_text(kBase, "base.yaml", {{"outputs.directory", "elsewhere"}}));
+  EXPECT_NO_THROW(load_scenario_text(kBase, "base.yaml", {{"particles.0.velocity", "[0, 0, 1]"}}));
+}
+
 // A missing or unreadable STL is named at the key that names it.
 TEST(BrokenConfig, AMissingStlIsNamedAtItsFileKey) {
   try {
@@ -266,6 +381,20 @@ TEST(BrokenConfig, AMissingStlIsNamedAtItsFileKey) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find("broken.yaml:11: 'walls.0.file': STL file"), std::string::npos) << msg;
     EXPECT_NE(msg.find("nope.stl"), std::string::npos) << msg;
+  }
+}
+
+// A scenario path that is a directory said "a scenario must be a YAML map".
+TEST(BrokenConfig, AScenarioThatIsADirectoryIsNamedAsSuch) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "soydem_scenario_dir";
+  fs::create_directories(dir);
+  try {
+    load_scenario_file(dir.string());
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find(dir.string() + ": is a directory, not a scenario file"), std::string::npos)
+        << e.what();
   }
 }
 

@@ -248,3 +248,35 @@ TEST(PerforatedPlate, SquareLatticeOriginAndClearance) {
   EXPECT_EQ(b.hole_at(0.05, 0.02), -1);
   EXPECT_GE(b.hole_at(0.05, 0.01), 0);
 }
+
+// A plate with more holes than kMaxPlateHoles (200 000) is refused before anything is sized by
+// it: 0.05 mm holes at 0.1 mm pitch on 0.1 x 0.05 m (500 000 holes) grew past 7 GB; a pitch of
+// 0.1 um would have sized its row tables by the million.
+TEST(PerforatedPlate, TooManyHolesAreRefused) {
+  PerforatedPlateParams p;
+  p.length = 0.1;
+  p.width = 0.05;
+  p.thickness = 0.001;
+  p.hole_diameter = 0.05e-3;
+  p.pitch = 0.1e-3;
+  p.lattice = HoleLattice::Square;
+  p.perforated_x0 = 0.0;
+  p.perforated_x1 = 0.1;
+  try {
+    const PerforatedPlateShape plate(p);
+    FAIL() << "no error for " << plate.hole_count() << " holes";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("more than the 200000 a plate may have"), std::string::npos) << e.what();
+  }
+  p.hole_diameter = 0.05e-6;
+  p.pitch = 0.1e-6;
+  EXPECT_THROW(PerforatedPlateShape{p}, Error);
+  // 100 000 holes (1 000 x 100 at 0.1 mm pitch on a 5 mm wide strip) are still a plate.
+  p.hole_diameter = 0.05e-3;
+  p.pitch = 0.1e-3;
+  p.width = 0.01;
+  p.thickness = 0.001;
+  const PerforatedPlateShape ok(p);
+  EXPECT_GT(ok.hole_count(), 50000u);
+  EXPECT_LE(ok.hole_count(), 200000u);
+}
