@@ -131,6 +131,7 @@ class Runner {
   std::string find_blowup(bool check_overlaps) const;  // empty when the state is sane
   [[noreturn]] void stop_on_blowup(const std::string& message);
   void check_initial_overlaps() const;
+  void check_coincident_centres() const;  // part of check_initial_overlaps
   std::string checkpoint_bytes(std::string_view sim_state, std::string_view runner) const;
   void runner_state(std::string& out) const;  // into `out`, its capacity reused
   Scenario& sc_;

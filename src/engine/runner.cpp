@@ -27,6 +27,7 @@
 #include <optional>
 #include <random>
 #include <sstream>
+#include <unordered_map>
 
 namespace soydem {
 
@@ -423,6 +424,8 @@ struct Runner::Impl {
   std::string last_good_sim, last_good_runner;
   std::int64_t last_good_step = -1;  // -1: nothing kept
   double last_good_time = 0;
+  std::int64_t blowup_step = -1;  // set by stop_on_blowup: where the run blew up
+  double blowup_time = 0;
   std::ostringstream rng_text;  // reused by runner_state()
 };
 
@@ -611,6 +614,8 @@ void Runner::stop_on_blowup(const std::string& message) {
   if (impl_->contacts) impl_->contacts->finish();
   if (impl_->regions) impl_->regions->finish();
   if (impl_->sinks) impl_->sinks->finish();
+  impl_->blowup_step = sim.step_count();  // before the state is set back to the last good one
+  impl_->blowup_time = sim.time();
   if (impl_->last_good_step >= 0) {
     const fs::path ck = dir / "last_good_state.ckpt";
     const fs::path vtu = dir / "last_good_state.vtu";
@@ -630,7 +635,72 @@ void Runner::stop_on_blowup(const std::string& message) {
   throw BlowUpError(message + kept);
 }
 
+namespace {
+// How a body is named in the config: a listed particle by its key, any other by its id.
+std::string body_name(const Scenario& sc, std::int64_t id) {
+  const auto it = sc.resolved.find("particles");
+  if (id >= 0 && it != sc.resolved.end() && it->is_array() && static_cast<std::size_t>(id) < it->size())
+    return fmt::format("'particles.{}' (body {})", id, id);
+  return fmt::format("body {}", id);
+}
+}  // namespace
+
+// Two bodies whose centres, or two of whose spheres' centres, are the same point: the contact
+// code has no direction at distance 0 and skips the pair, so they pass through each other
+// (docs/running.md). Refused even with allow_initial_overlap: no setting makes that a run.
+void Runner::check_coincident_centres() const {
+  const Simulation& sim = *sc_.sim;
+  const BodyArrays& b = sim.bodies();
+  const SphereArrays& s = sim.spheres();
+  struct Key {
+    std::uint64_t x, y, z;
+    bool operator==(const Key&) const = default;
+  };
+  struct Hash {
+    std::size_t operator()(const Key& k) const {
+      return static_cast<std::size_t>((k.x * 0x9E3779B97F4A7C15ull) ^ (k.y * 0xC2B2AE3D27D4EB4Full) ^
+                                      (k.z * 0x165667B19E3779F9ull));
+    }
+  };
+  auto key_of = [](const Vec3& p) {
+    auto bits = [](double v) {
+      if (v == 0) v = 0;  // -0 and +0 are the same point
+      std::uint64_t u;
+      std::memcpy(&u, &v, sizeof u);
+      return u;
+    };
+    return Key{bits(p.x()), bits(p.y()), bits(p.z())};
+  };
+  std::unordered_map<Key, int, Hash> first;  // point -> body slot
+  std::size_t pairs = 0;
+  int wa = -1, wb = -1;
+  Vec3 where = Vec3::Zero();
+  auto visit = [&](const Vec3& p, int body) {
+    auto [it, fresh] = first.emplace(key_of(p), body);
+    if (fresh || it->second == body) return;
+    if (pairs++ == 0) {
+      wa = it->second;
+      wb = body;
+      where = p;
+    }
+  };
+  first.reserve(b.size() + s.size());
+  for (std::size_t i = 0; i < b.size(); ++i) visit(b.position[i], static_cast<int>(i));
+  first.clear();
+  for (std::size_t i = 0; i < b.size() && pairs == 0; ++i)
+    for (int k = b.first_sphere[i]; k < b.first_sphere[i + 1]; ++k)
+      visit(b.position[i] + b.orientation[i] * s.offset[k], static_cast<int>(i));
+  if (pairs == 0) return;
+  throw Error(fmt::format(
+      "{}: {} and {} start with their centres (or the centres of two of their spheres) at the same point "
+      "({:.4g}, {:.4g}, {:.4g}) m{}. At distance 0 a contact has no direction: they would pass through each "
+      "other. Move them apart (allow_initial_overlap does not allow coincident particles)",
+      sc_.source, body_name(sc_, b.id[wa]), body_name(sc_, b.id[wb]), where.x(), where.y(), where.z(),
+      pairs > 1 ? fmt::format(" ({} particles in all start where another one is)", pairs) : std::string()));
+}
+
 void Runner::check_initial_overlaps() const {
+  check_coincident_centres();
   const Simulation& sim = *sc_.sim;
   const BodyArrays& b = sim.bodies();
   std::size_t count = 0;
@@ -1053,75 +1123,107 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
     }
   };
 
-  if (!resumed) {
-    if (sim.step_count() == 0) check_initial_overlaps();
-    impl_->next_traj = impl_->next_contact = impl_->next_vtk = sim.time();
-    impl_->next_checkpoint = sim.time() + ck_every;
-    impl_->next_region = sim.time();
-    impl_->next_region_time = 0;
-    // Initial state: a NaN or runaway given in the config is reported before anything runs.
-    const std::string m = find_blowup(false);
-    if (!m.empty()) throw BlowUpError(m);
-    insert_due();
-    apply_sinks();
-    // The counts at the start, whatever the schedule.
-    if (impl_->regions && !regions_due(sim.time())) region_row();
-    outputs_due();
-  }
-  remember_good();
-  while (sim.time() + eps < t_end) {
-    sim.step();
-    insert_due();
-    apply_sinks();
-    if (observe) observe(sim);
-    if (opt_.blowup_check_every > 0 && sim.step_count() % opt_.blowup_check_every == 0) {
-      require_sane();
-      remember_good();
+  // A blow-up ends the run with summary.json all the same (docs/running.md): ended_by says
+  // "blow-up: ..." with the message, results.blowup where it happened.
+  try {
+    if (!resumed) {
+      if (sim.step_count() == 0) check_initial_overlaps();
+      impl_->next_traj = impl_->next_contact = impl_->next_vtk = sim.time();
+      impl_->next_checkpoint = sim.time() + ck_every;
+      impl_->next_region = sim.time();
+      impl_->next_region_time = 0;
+      // Initial state: a NaN or runaway given in the config is reported before anything runs.
+      const std::string m = find_blowup(false);
+      if (!m.empty()) throw BlowUpError(m);
+      insert_due();
+      apply_sinks();
+      // The counts at the start, whatever the schedule.
+      if (impl_->regions && !regions_due(sim.time())) region_row();
+      outputs_due();
     }
-    outputs_due();
-    if (stop) {
-      const std::string why = stop(sim);
-      if (!why.empty()) {
-        rep.ended_by = why;
+    remember_good();
+    while (sim.time() + eps < t_end) {
+      sim.step();
+      insert_due();
+      apply_sinks();
+      if (observe) observe(sim);
+      if (opt_.blowup_check_every > 0 && sim.step_count() % opt_.blowup_check_every == 0) {
+        require_sane();
+        remember_good();
+      }
+      outputs_due();
+      if (stop) {
+        const std::string why = stop(sim);
+        if (!why.empty()) {
+          rep.ended_by = why;
+          break;
+        }
+      }
+      if (ck_every > 0 && sim.time() + eps >= impl_->next_checkpoint) {
+        require_sane();
+        while (sim.time() + eps >= impl_->next_checkpoint) impl_->next_checkpoint += ck_every;
+        rep.checkpoint = write_checkpoint();
+      }
+      if (g_stop_signal != 0 && opt_.handle_signals) {
+        rep.signal = g_stop_signal;
+        require_sane();
+        rep.checkpoint = write_checkpoint();
+        rep.ended_by = fmt::format("signal {} at t = {:.6g} s (checkpoint written; continue with: soydem run --resume {})",
+                                   rep.signal == SIGINT ? "SIGINT" : rep.signal == SIGTERM ? "SIGTERM" : "?", sim.time(),
+                                   out_dir_);
         break;
       }
-    }
-    if (ck_every > 0 && sim.time() + eps >= impl_->next_checkpoint) {
-      require_sane();
-      while (sim.time() + eps >= impl_->next_checkpoint) impl_->next_checkpoint += ck_every;
-      rep.checkpoint = write_checkpoint();
-    }
-    if (g_stop_signal != 0 && opt_.handle_signals) {
-      rep.signal = g_stop_signal;
-      require_sane();
-      rep.checkpoint = write_checkpoint();
-      rep.ended_by = fmt::format("signal {} at t = {:.6g} s (checkpoint written; continue with: soydem run --resume {})",
-                                 rep.signal == SIGINT ? "SIGINT" : rep.signal == SIGTERM ? "SIGTERM" : "?", sim.time(),
-                                 out_dir_);
-      break;
-    }
-    if (!opt_.quiet) {
-      const auto now = std::chrono::steady_clock::now();
-      const double since = std::chrono::duration<double>(now - last_print).count();
-      if (since >= opt_.progress_every_s) {
-        last_print = now;
-        const double wall = std::chrono::duration<double>(now - t0).count();
-        const double steps = static_cast<double>(sim.step_count() - step_start);
-        const double frac = (sim.time() - t_start) / std::max(1e-300, t_end - t_start);
-        const std::string line = fmt::format(
-            "t = {:.4g} / {:.4g} s ({:.1f} %) | {:.0f} steps/s | {:.3g} particle-steps/s | ETA {} | {} particles | {} "
-            "contacts",
-            sim.time(), t_end, 100 * frac, steps / wall, steps * static_cast<double>(sim.bodies().size()) / wall,
-            format_duration(wall * (1 - frac) / std::max(frac, 1e-9)), sim.bodies().size(),
-            sim.touching_contact_count());
-        if (tty)
-          fmt::print(stderr, "\r{}\x1b[K", line);
-        else
-          fmt::print(stderr, "progress: {}\n", line);
+      if (!opt_.quiet) {
+        const auto now = std::chrono::steady_clock::now();
+        const double since = std::chrono::duration<double>(now - last_print).count();
+        if (since >= opt_.progress_every_s) {
+          last_print = now;
+          const double wall = std::chrono::duration<double>(now - t0).count();
+          const double steps = static_cast<double>(sim.step_count() - step_start);
+          const double frac = (sim.time() - t_start) / std::max(1e-300, t_end - t_start);
+          const std::string line = fmt::format(
+              "t = {:.4g} / {:.4g} s ({:.1f} %) | {:.0f} steps/s | {:.3g} particle-steps/s | ETA {} | {} particles | {} "
+              "contacts",
+              sim.time(), t_end, 100 * frac, steps / wall, steps * static_cast<double>(sim.bodies().size()) / wall,
+              format_duration(wall * (1 - frac) / std::max(frac, 1e-9)), sim.bodies().size(),
+              sim.touching_contact_count());
+          if (tty)
+            fmt::print(stderr, "\r{}\x1b[K", line);
+          else
+            fmt::print(stderr, "progress: {}\n", line);
+        }
       }
     }
+    require_sane();
+  } catch (const BlowUpError& e) {
+    if (tty && !opt_.quiet) fmt::print(stderr, "\n");
+    for (auto* csv : {&impl_->trajectories, &impl_->contacts, &impl_->regions, &impl_->sinks}) {
+      if (*csv) (*csv)->finish();
+      csv->reset();
+    }
+    rep.ended_by = std::string("blow-up: ") + e.what();
+    rep.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    // The engine is back at the last good state (simulated_time_s, total_steps); where it blew
+    // up is results.blowup, the steps done this session count up to the blow-up.
+    const bool restored = impl_->blowup_step >= 0;
+    rep.simulated_time = sim.time();
+    rep.steps = (restored ? impl_->blowup_step : sim.step_count()) - step_start;
+    rep.steps_per_s = rep.wall_time > 0 ? rep.steps / rep.wall_time : 0;
+    rep.particle_steps_per_s = rep.steps_per_s * static_cast<double>(sim.bodies().size());
+    rep.sphere_steps_per_s = rep.steps_per_s * static_cast<double>(sim.spheres().size());
+    rep.results["blowup"] = {{"time_s", restored ? impl_->blowup_time : sim.time()},
+                             {"step", restored ? impl_->blowup_step : sim.step_count()},
+                             {"last_good_state", impl_->last_good_step >= 0
+                                                     ? nlohmann::json((dir / "last_good_state.ckpt").string())
+                                                     : nlohmann::json(nullptr)}};
+    impl_->blowup_step = -1;
+    try {
+      write_summary(rep);
+    } catch (const Error& w) {
+      throw BlowUpError(fmt::format("{} (summary.json could not be written: {})", e.what(), w.what()));
+    }
+    throw;
   }
-  require_sane();
   if (tty && !opt_.quiet) fmt::print(stderr, "\n");
   // A final checkpoint (before the CSV files are closed, so it records their positions):
   // resuming a finished run then only rewrites the last frame.

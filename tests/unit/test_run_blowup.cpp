@@ -100,6 +100,32 @@ TEST(RunBlowUp, OverlappingStartIsRefusedWithAClearMessage) {
   EXPECT_EQ(sc.sim->step_count(), 0);
 }
 
+// Two (or three) spheres at the same point: the contact code skips a pair at distance 0, so they
+// passed the start check and fell through each other (exit 0). Refused, naming the particles,
+// even when overlaps are allowed.
+TEST(RunBlowUp, CoincidentStartIsRefusedEvenWhenOverlapsAreAllowed) {
+  const fs::path dir = runtest::temp_dir("blowup_coincident");
+  for (bool allow : {false, true}) {
+    Scenario sc = load_scenario_text(two_balls(0.0, 2e10) + "  - {template: ball, position: [0, 0, 0]}\n", "balls.yaml");
+    RunOptions o{dir.string(), true};
+    if (allow) o.allow_initial_overlap = true;
+    Runner r(sc, o);
+    try {
+      r.run();
+      FAIL() << "no error (allow " << allow << ")";
+    } catch (const BlowUpError&) {
+      FAIL() << "must be refused before running, not blow up";
+    } catch (const Error& e) {
+      const std::string m = e.what();
+      EXPECT_NE(m.find("balls.yaml: 'particles.0' (body 0) and 'particles.1' (body 1) start with their centres"),
+                std::string::npos)
+          << m;
+      EXPECT_NE(m.find("at the same point (0, 0, 0) m (2 particles in all start where another one is)"), std::string::npos) << m;
+    }
+    EXPECT_EQ(sc.sim->step_count(), 0);
+  }
+}
+
 TEST(RunBlowUp, SmallInitialOverlapIsAccepted) {
   const fs::path dir = runtest::temp_dir("blowup_small");
   // 0.15 mm = 3 % of the radius: below the 5 % limit.
@@ -145,6 +171,21 @@ TEST(RunBlowUp, AllowedOverlapWithHugeStiffnessBlowsUpAndNamesTheCause) {
   const std::string csv = runtest::read_text(dir / "trajectories.csv");
   EXPECT_EQ(csv.find("nan"), std::string::npos);
   EXPECT_EQ(csv.find("inf"), std::string::npos);
+  // summary.json is written as for any other ending (it was missing after a blow-up), with the
+  // message as the ending reason and the time and step of the blow-up in results.blowup.
+  ASSERT_TRUE(fs::exists(dir / "summary.json"));
+  const auto j = nlohmann::json::parse(runtest::read_text(dir / "summary.json"));
+  const std::string ended = j.at("ended_by").get<std::string>();
+  EXPECT_EQ(ended.rfind("blow-up: the simulation blew up at step", 0), 0u) << ended;
+  EXPECT_NE(ended.find("last_good_state.ckpt"), std::string::npos) << ended;
+  const auto& b = j.at("results").at("blowup");
+  EXPECT_GT(b.at("step").get<std::int64_t>(), 0);
+  EXPECT_GT(b.at("time_s").get<double>(), 0.0);
+  // The engine is back at the last good state: that is where summary.json says it is.
+  EXPECT_LT(j.at("simulated_time_s").get<double>(), b.at("time_s").get<double>());
+  EXPECT_LT(j.at("total_steps").get<std::int64_t>(), b.at("step").get<std::int64_t>());
+  EXPECT_NE(b.at("last_good_state").get<std::string>().find("last_good_state.ckpt"), std::string::npos);
+  EXPECT_TRUE(j.at("config").is_object());
 }
 
 // Two seed-sized ellipsoids (semi-axes 4, 3.4, 2.8 mm), one above the other with their short
