@@ -52,7 +52,7 @@ PerforatedPlateShape::PerforatedPlateShape(const PerforatedPlateParams& params) 
   // Refused before anything is sized by it (docs/geometry.md): a plate of a million holes
   // grew past 7 GB in its surface and outputs; the rigs' plates have a few hundred to a few
   // thousand.
-  const double rows_d = y_room >= -kEps * p_.width ? 2 * std::floor(std::max(y_room, 0.0) / row_spacing_ + kEps) + 1 : 0;
+  const double rows_d = row_max_ >= 0 ? 2.0 * static_cast<double>(row_max_) + 1 : 0;
   const double per_row_d = std::floor((p_.perforated_x1 - p_.perforated_x0) / p_.pitch) + 1;
   if (rows_d > static_cast<double>(kMaxPlateHoles) ||
       (p_.perforated_x1 - p_.perforated_x0 >= p_.hole_diameter && rows_d * per_row_d > 2.0 * kMaxPlateHoles))

@@ -854,7 +854,7 @@ Scenario load_scenario_text(const std::string& text, const std::string& name,
   {
     const double dt = sim.dt();
     const TimeStepInfo& info = sim.time_step_info();
-    const bool user_step = simn.has("time_step") && simn.yaml()["time_step"].Scalar() != "auto";
+    const bool user_step = settings.time_step > 0;  // a number was given (0: automatic)
     const std::string how =
         user_step ? "simulation.time_step" : fmt::format("chosen automatically: {}", info.method);
     const ConfigNode dur = simn.at("duration");
