@@ -13,6 +13,7 @@
 
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace soydem {
@@ -22,6 +23,13 @@ struct FrontViewWindow {
   double x_min = 0, x_max = 0;
   double z_min = 0, z_max = 0;
 };
+
+// The largest image render_front_view makes, in pixels.
+inline constexpr double kMaxFrontViewPixels = 1e8;
+
+// Columns and rows of the front view of `window` at `pixels_per_metre` (each side rounded up:
+// the size render_front_view makes).
+std::pair<double, double> front_view_pixels(const FrontViewWindow& window, double pixels_per_metre);
 
 // Orthographic projection along y of spheres (centres, radii in metres) into an 8-bit
 // single-channel image: material 255 (white) on background 0 (black). Column 0 is x_min,

@@ -20,9 +20,8 @@ cv::Size checked_image_size(const FrontViewWindow& window, double pixels_per_met
     throw Error(fmt::format(
         "render_front_view: empty window x [{}, {}], z [{}, {}] (need x_max > x_min, z_max > z_min)",
         window.x_min, window.x_max, window.z_min, window.z_max));
-  const double cols = std::ceil(width_m * pixels_per_metre - 1e-9);
-  const double rows = std::ceil(height_m * pixels_per_metre - 1e-9);
-  if (cols * rows > 1e8)
+  const auto [cols, rows] = front_view_pixels(window, pixels_per_metre);
+  if (cols * rows > kMaxFrontViewPixels)
     throw Error(fmt::format("render_front_view: a {:.0f} x {:.0f} pixel image is too large; "
                             "lower pixels_per_metre",
                             cols, rows));
@@ -37,6 +36,11 @@ void fill_span(cv::Mat& image, int row, double x_lo, double x_hi) {
 }
 
 }  // namespace
+
+std::pair<double, double> front_view_pixels(const FrontViewWindow& window, double pixels_per_metre) {
+  return {std::ceil((window.x_max - window.x_min) * pixels_per_metre - 1e-9),
+          std::ceil((window.z_max - window.z_min) * pixels_per_metre - 1e-9)};
+}
 
 cv::Mat render_front_view(const std::vector<Vec3>& centers, const std::vector<double>& radii,
                           const FrontViewWindow& window, double pixels_per_metre) {

@@ -16,6 +16,18 @@ namespace soydem::rigs {
 using detail::num;
 using detail::vec;
 
+namespace {
+// The front view the rig measures: the inner box, box-length x box-height.
+FrontViewWindow box_front_window(const RigParams& p) {
+  FrontViewWindow win;
+  win.x_min = 0;
+  win.x_max = p.get("box-length");
+  win.z_min = 0;
+  win.z_max = p.get("box-height");
+  return win;
+}
+}  // namespace
+
 RigParams piling_params(const std::string& variety, bool quick) {
   (void)find_variety(variety);
   RigParams p;
@@ -46,18 +58,20 @@ std::string piling_config(const RigCommon& c, const RigParams& p) {
   const double L = p.get("box-length"), W = p.get("box-width"), H = p.get("box-height"), s = p.get("slot-length");
   if (!(s < 0.8 * L)) throw Error("--slot-length: the slot must be shorter than the box");
   // The front view (box-length x box-height at pixels-per-mm) is rendered after the run: check
-  // its size now, against render_front_view's limit of 10^8 pixels, rather than after the run.
+  // its size now, against render_front_view's limit, rather than after the run.
+  const FrontViewWindow win = box_front_window(p);
   auto pixels = [&](double ppmm) {
-    return std::ceil(L * 1e3 * ppmm - 1e-9) * std::ceil(H * 1e3 * ppmm - 1e-9);
+    const auto [cols, rows] = front_view_pixels(win, ppmm * 1e3);
+    return cols * rows;
   };
   const double ppmm = p.get("pixels-per-mm");
-  if (!std::isfinite(ppmm) || pixels(ppmm) > 1e8) {
+  if (!std::isfinite(ppmm) || pixels(ppmm) > kMaxFrontViewPixels) {
     double most = std::floor(1e4 / std::sqrt(L * 1e3 * H * 1e3) * 1e3) / 1e3;  // to 0.001
-    while (most > 0.001 && pixels(most) > 1e8) most -= 0.001;
+    while (most > 0.001 && pixels(most) > kMaxFrontViewPixels) most -= 0.001;
+    const auto [cols, rows] = front_view_pixels(win, ppmm * 1e3);
     throw Error(fmt::format("--pixels-per-mm: {:g} gives a {:.0f} x {:.0f} pixel front view of the {:g} x {:g} mm "
                             "box (box-length x box-height), more than 10^8 pixels; at most {:.3f} for this box",
-                            ppmm, std::ceil(L * 1e3 * ppmm - 1e-9), std::ceil(H * 1e3 * ppmm - 1e-9), L * 1e3,
-                            H * 1e3, most));
+                            ppmm, cols, rows, L * 1e3, H * 1e3, most));
   }
   const double n = p.get("particles");
   if (!(n >= 1)) throw Error("--particles: at least one seed");
@@ -168,12 +182,7 @@ PilingResult run_piling(const RigCommon& c, const RigParams& p) {
   res.particles_left = 0;
   for (const Vec3& x : sim.bodies().position) res.particles_left += x.z() > 0 ? 1 : 0;
 
-  FrontViewWindow win;
-  win.x_min = 0;
-  win.x_max = p.get("box-length");
-  win.z_min = 0;
-  win.z_max = p.get("box-height");
-  const cv::Mat front = render_bodies_front_view(sim, win, p.get("pixels-per-mm") * 1e3);
+  const cv::Mat front = render_bodies_front_view(sim, box_front_window(p), p.get("pixels-per-mm") * 1e3);
   AngleOptions ao;
   ao.threshold = 127;  // the rendering is exactly 0 / 255
   res.fit = measure_piling_angle(front, ao, "rendered front view of the piling box");
