@@ -10,6 +10,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace soydem::cli {
@@ -32,42 +33,35 @@ inline bool parse_number(const std::string& text, double& v) {
   const auto [p, ec] = std::from_chars(text.data(), end, v);
   return ec == std::errc() && p == end;
 }
+
+// A finite number for which `ok` holds; otherwise "expected <expected>, got '<text>'".
+template <class Ok>
+CLI::Validator finite_number(Ok ok, std::string expected, std::string description) {
+  return CLI::Validator(
+      [ok, expected](std::string& s) -> std::string {
+        double v = 0;
+        if (!parse_number(s, v) || !std::isfinite(v) || !ok(v)) return "expected " + expected + ", got '" + s + "'";
+        return {};
+      },
+      std::move(description));
+}
 }  // namespace detail
 
 // A finite number > 0.
 inline CLI::Validator positive_number() {
-  return CLI::Validator(
-      [](std::string& s) -> std::string {
-        double v = 0;
-        if (!detail::parse_number(s, v) || !std::isfinite(v) || !(v > 0))
-          return "expected a number greater than 0, got '" + s + "'";
-        return {};
-      },
-      "NUMBER > 0");
+  return detail::finite_number([](double v) { return v > 0; }, "a number greater than 0", "NUMBER > 0");
 }
 
 // A finite number >= 0.
 inline CLI::Validator non_negative_number() {
-  return CLI::Validator(
-      [](std::string& s) -> std::string {
-        double v = 0;
-        if (!detail::parse_number(s, v) || !std::isfinite(v) || !(v >= 0))
-          return "expected a number of at least 0, got '" + s + "'";
-        return {};
-      },
-      "NUMBER >= 0");
+  return detail::finite_number([](double v) { return v >= 0; }, "a number of at least 0", "NUMBER >= 0");
 }
 
 // A finite number in [lo, hi] (NaN is refused, unlike with CLI::Range).
 inline CLI::Validator number_in_range(double lo, double hi) {
-  return CLI::Validator(
-      [lo, hi](std::string& s) -> std::string {
-        double v = 0;
-        if (!detail::parse_number(s, v) || !std::isfinite(v) || v < lo || v > hi)
-          return fmt::format("expected a number from {:g} to {:g}, got '{}'", lo, hi, s);
-        return {};
-      },
-      fmt::format("NUMBER in [{:g}, {:g}]", lo, hi));
+  return detail::finite_number([lo, hi](double v) { return v >= lo && v <= hi; },
+                               fmt::format("a number from {:g} to {:g}", lo, hi),
+                               fmt::format("NUMBER in [{:g}, {:g}]", lo, hi));
 }
 
 // A random seed: an integer 0 .. 2^62 (what a scenario's simulation.seed accepts).
