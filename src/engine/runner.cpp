@@ -1123,6 +1123,22 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
     }
   };
 
+  // The CSV files closed with the rows written so far, and this session's figures (at the end of
+  // a run and after a blow-up alike).
+  auto close_csv_files = [&] {
+    for (auto* csv : {&impl_->trajectories, &impl_->contacts, &impl_->regions, &impl_->sinks}) {
+      if (*csv) (*csv)->finish();
+      csv->reset();
+    }
+  };
+  auto report_speed = [&](std::int64_t steps) {
+    rep.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    rep.simulated_time = sim.time();
+    rep.steps = steps;
+    rep.steps_per_s = rep.wall_time > 0 ? rep.steps / rep.wall_time : 0;
+    rep.particle_steps_per_s = rep.steps_per_s * static_cast<double>(sim.bodies().size());
+    rep.sphere_steps_per_s = rep.steps_per_s * static_cast<double>(sim.spheres().size());
+  };
   // A blow-up ends the run with summary.json all the same (docs/running.md): ended_by says
   // "blow-up: ..." with the message, results.blowup where it happened.
   try {
@@ -1197,20 +1213,12 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
     require_sane();
   } catch (const BlowUpError& e) {
     if (tty && !opt_.quiet) fmt::print(stderr, "\n");
-    for (auto* csv : {&impl_->trajectories, &impl_->contacts, &impl_->regions, &impl_->sinks}) {
-      if (*csv) (*csv)->finish();
-      csv->reset();
-    }
+    close_csv_files();
     rep.ended_by = std::string("blow-up: ") + e.what();
-    rep.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     // The engine is back at the last good state (simulated_time_s, total_steps); where it blew
     // up is results.blowup, the steps done this session count up to the blow-up.
     const bool restored = impl_->blowup_step >= 0;
-    rep.simulated_time = sim.time();
-    rep.steps = (restored ? impl_->blowup_step : sim.step_count()) - step_start;
-    rep.steps_per_s = rep.wall_time > 0 ? rep.steps / rep.wall_time : 0;
-    rep.particle_steps_per_s = rep.steps_per_s * static_cast<double>(sim.bodies().size());
-    rep.sphere_steps_per_s = rep.steps_per_s * static_cast<double>(sim.spheres().size());
+    report_speed((restored ? impl_->blowup_step : sim.step_count()) - step_start);
     rep.results["blowup"] = {{"time_s", restored ? impl_->blowup_time : sim.time()},
                              {"step", restored ? impl_->blowup_step : sim.step_count()},
                              {"last_good_state", impl_->last_good_step >= 0
@@ -1230,10 +1238,7 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
   // The counts at the end (not for an interrupted run: its continuation writes them).
   if (rep.signal == 0 && impl_->regions && impl_->last_region_row != sim.time()) region_row();
   if (rep.signal == 0 && ck_every > 0) rep.checkpoint = write_checkpoint();
-  for (auto* csv : {&impl_->trajectories, &impl_->contacts, &impl_->regions, &impl_->sinks}) {
-    if (*csv) (*csv)->finish();
-    csv->reset();
-  }
+  close_csv_files();
   if (!sc_.sinks.empty()) {
     nlohmann::json sinks = nlohmann::json::object();
     for (std::size_t k = 0; k < sc_.sinks.size(); ++k) sinks[sc_.sinks[k].name] = impl_->sink_counts[k];
@@ -1273,12 +1278,7 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
   // Always end the series on the final state; an interrupted run does not, so that its
   // resumed continuation writes the same frames as an uninterrupted run.
   if (o.vtk_interval > 0 && rep.signal == 0) write_vtk_frame();
-  rep.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  rep.simulated_time = sim.time();
-  rep.steps = sim.step_count() - step_start;
-  rep.steps_per_s = rep.wall_time > 0 ? rep.steps / rep.wall_time : 0;
-  rep.particle_steps_per_s = rep.steps_per_s * static_cast<double>(sim.bodies().size());
-  rep.sphere_steps_per_s = rep.steps_per_s * static_cast<double>(sim.spheres().size());
+  report_speed(sim.step_count() - step_start);
   return rep;
 }
 
