@@ -27,11 +27,11 @@ CommandRegistrar reg("44-contacts-on-deck", [](CLI::App& app) {
     }
     prepare_rig_out_dir(*a);
     const rigs::DeckContactResult r = rigs::run_deck_contacts(a->common, p, *count);
+    const std::string summary = r.to_json(a->common).dump(2);
     if (!a->common.out_dir.empty())
-      io::write_file_atomically((std::filesystem::path(a->common.out_dir) / "summary.json").string(),
-                                r.to_json(a->common).dump(2) + "\n");
+      io::write_file_atomically((std::filesystem::path(a->common.out_dir) / "summary.json").string(), summary + "\n");
     if (a->json) {
-      fmt::print("{}\n", r.to_json(a->common).dump(2));
+      fmt::print("{}\n", summary);
       return;
     }
     fmt::print("contacts on the deck: {} {}, {} seeds, {} collisions\n", find_variety(a->common.variety).name,

@@ -37,14 +37,13 @@ std::vector<double> parse_values(const std::string& list, const std::string& uni
   // "Stable from" reads the results in the order given: the values must run one way, each once.
   auto shown = [&](double x) { return unit == "m" ? fmt::format("{:g} mm", x * 1e3) : fmt::format("{:g}", x); };
   for (std::size_t i = 1; i < v.size(); ++i)
-    if (v[i] == v[i - 1] || std::find(v.begin(), v.begin() + i, v[i]) != v.begin() + i)
+    if (std::find(v.begin(), v.begin() + i, v[i]) != v.begin() + i)
       throw Error(fmt::format("--values '{}': {} is given twice; give each value once", list, shown(v[i])));
-  if (v.size() >= 3)
-    for (std::size_t i = 2; i < v.size(); ++i)
-      if ((v[i] > v[i - 1]) != (v[1] > v[0]))
-        throw Error(fmt::format("--values '{}': the values must be sorted (all increasing or all decreasing), "
-                                "because 'stable from' reads the results in the order given; {} after {} breaks it",
-                                list, shown(v[i]), shown(v[i - 1])));
+  for (std::size_t i = 2; i < v.size(); ++i)
+    if ((v[i] > v[i - 1]) != (v[1] > v[0]))
+      throw Error(fmt::format("--values '{}': the values must be sorted (all increasing or all decreasing), "
+                              "because 'stable from' reads the results in the order given; {} after {} breaks it",
+                              list, shown(v[i]), shown(v[i - 1])));
   return v;
 }
 
