@@ -14,6 +14,17 @@ namespace soydem::cli {
 namespace {
 
 constexpr double kAssumedDensity = 1200;  // kg/m^3, only when neither --density nor --variety
+// The seed dimensions --L, --W, --T may have: 0.01 mm to 1 m. Far outside, the volumes and
+// moments (up to the fifth power of a length) under- or overflow a double.
+constexpr double kMinSeedDimension = 1e-5, kMaxSeedDimension = 1.0;
+
+double seed_dimension(const std::string& text, const std::string& option) {
+  const double v = parse_length_with_unit(text, option);
+  if (!(v >= kMinSeedDimension && v <= kMaxSeedDimension))
+    throw Error(fmt::format("{}: '{}' ({:g} m) is not a seed dimension soydem model builds: give {:g} mm to {:g} mm",
+                            option, text, v, kMinSeedDimension * 1e3, kMaxSeedDimension * 1e3));
+  return v;
+}
 
 struct ModelArgs {
   std::string variety;
@@ -198,8 +209,7 @@ void run_model(const ModelArgs& a) {
   if (any_size) {
     if (a.L.empty() || a.W.empty() || a.T.empty())
       throw Error("give all three of --L, --W and --T (e.g. --L 7.6mm --W 6.8mm --T 5.57mm)");
-    size = {parse_length_with_unit(a.L, "--L"), parse_length_with_unit(a.W, "--W"),
-            parse_length_with_unit(a.T, "--T")};
+    size = {seed_dimension(a.L, "--L"), seed_dimension(a.W, "--W"), seed_dimension(a.T, "--T")};
     check_seed_size(size, "--L/--W/--T");
   } else if (preset) {
     size = preset->size;

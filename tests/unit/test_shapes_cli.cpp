@@ -82,6 +82,24 @@ TEST(ShapesCli, UserErrorsExitWithStatus2) {
   EXPECT_EQ(r.status, 2);
 }
 
+// Absurd dimensions are refused naming the option and the range (1e-200 m used to fail in the
+// mass properties with a message naming no option; 1e30 m printed balls "poking out" by 10^31 mm).
+TEST(ShapesCli, SeedDimensionsOutsideTheRangeNameTheOption) {
+  for (const char* bad : {"--L 1e-200m --W 1e-200m --T 1e-200m", "--L 1e-200m --W 6mm --T 5mm",
+                          "--L 1e30m --W 1e30m --T 1e30m", "--L 7mm --W 0mm --T 5mm", "--L 7mm --W 6mm --T -5mm"}) {
+    const CliRun r = run(std::string("model ") + bad, true);
+    EXPECT_EQ(r.status, 2) << bad << ": " << r.out;
+    const std::string opt = std::string(bad).find("--W 0") != std::string::npos      ? "--W"
+                            : std::string(bad).find("--T -5") != std::string::npos ? "--T"
+                                                                                  : "--L";
+    EXPECT_NE(r.out.find("error: " + opt + ":"), std::string::npos) << bad << ": " << r.out;
+    EXPECT_NE(r.out.find("0.01 mm to 1000 mm"), std::string::npos) << bad << ": " << r.out;
+  }
+  // The ends of the range are models.
+  EXPECT_EQ(run("model --L 0.01mm --W 0.01mm --T 0.01mm --json").status, 0);
+  EXPECT_EQ(run("model --L 1m --W 1m --T 1m --json").status, 0);
+}
+
 TEST(ShapesCli, CsvPngAndUserTable) {
   const std::string dir = ::testing::TempDir();
   const std::string csv = dir + "/soydem_cli_xu13.csv", png = dir + "/soydem_cli_xu13.png";
