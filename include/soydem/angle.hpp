@@ -76,6 +76,9 @@ struct AngleOptions {
   // multiplied by this.
   double pixel_aspect = 1.0;
   int min_points = 10;  // fewest outline points a side may be fitted with
+  // Error messages end with the `soydem angle` options to try (--crop, --threshold, ...);
+  // off for callers that have no such options (the piling rig's rendered front view).
+  bool option_hints = true;
 };
 
 struct SlopeFit {

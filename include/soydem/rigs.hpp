@@ -124,6 +124,12 @@ RigParams piling_params(const std::string& variety, bool quick);
 struct PilingResult : RigRunInfo {
   double angle_left_deg = 0, angle_right_deg = 0, angle_mean_deg = 0;
   AngleResult fit;
+  // Whether the angles are a piling angle: both slopes measured and each fit's R^2 at least
+  // `min_r2` (the rule of `soydem angle --min-r2`). `warnings` says why not.
+  bool measured = true;  // false: no angle (run_piling writes summary.json, then throws Error)
+  bool reliable = true;
+  double min_r2 = 0.5;
+  std::vector<std::string> warnings;
   std::size_t particles = 0;             // created
   std::size_t particles_left = 0;        // in the box at the end
   std::string front_view_png, fit_png;   // written when out_dir was given

@@ -17,7 +17,9 @@ void print_piling(const rigs::PilingResult& r, const rigs::RigCommon& c, const r
              r.fit.left.rms_residual_px, r.fit.left.points);
   fmt::print("  right    {:10.2f}   {:6.3f}   {:7.2f}  {:6}\n", r.angle_right_deg, r.fit.right.r_squared,
              r.fit.right.rms_residual_px, r.fit.right.points);
-  fmt::print("  mean     {:10.2f}\n", r.angle_mean_deg);
+  fmt::print("  mean     {:10.2f}{}\n", r.angle_mean_deg,
+             r.reliable ? "" : "   UNRELIABLE (see the warning below)");
+  for (const auto& w : r.warnings) fmt::print("  warning: {}\n", w);
   fmt::print("  settled: {} at t = {:.3f} s; draining ended by: {}\n", r.settle_ended_by, r.settle_time_s, r.ended_by);
   fmt::print("  simulated {:.3f} s in {} steps (dt {:.3g} s), wall time {:.1f} s\n", r.simulated_time_s, r.steps,
              r.time_step_s, r.wall_time_s);
@@ -38,8 +40,12 @@ CommandRegistrar reg("41-piling", [](CLI::App& app) {
     }
     prepare_rig_out_dir(*a);
     const rigs::PilingResult r = rigs::run_piling(a->common, p);
-    if (a->json) fmt::print("{}\n", r.to_json(a->common).dump(2));
-    else print_piling(r, a->common, p);
+    if (a->json) {
+      fmt::print("{}\n", r.to_json(a->common).dump(2));
+      for (const auto& w : r.warnings) fmt::print(stderr, "warning: {}\n", w);
+    } else {
+      print_piling(r, a->common, p);
+    }
   });
 });
 

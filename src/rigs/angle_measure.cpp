@@ -14,6 +14,9 @@
 namespace soydem {
 namespace {
 
+// `text` when the caller's user has soydem angle's options, else nothing.
+std::string hint(const AngleOptions& o, const char* text) { return o.option_hints ? text : ""; }
+
 int odd_at_least_3(double v) {
   int k = std::max(3, static_cast<int>(std::lround(v)));
   return k % 2 == 1 ? k : k + 1;
@@ -139,10 +142,10 @@ SlopeFit fit_slope(const char* side, int wall, int slot, int toward_wall,
   if (fit.points < o.min_points)
     throw Error(fmt::format(
         "{}: the {} slope has only {} outline points (columns {}..{} after excluding {:.0f}% at "
-        "the wall and {:.0f}% at the slot; at least {} needed); check --crop, --threshold, "
-        "--invert and --exclude",
+        "the wall and {:.0f}% at the slot; at least {} needed){}",
         source, side, fit.points, lo, hi, 100 * o.exclude_wall_fraction,
-        100 * o.exclude_slot_fraction, o.min_points));
+        100 * o.exclude_slot_fraction, o.min_points,
+        hint(o, "; check --crop, --threshold, --invert and --exclude")));
 
   cv::Vec4f line;
   cv::fitLine(pts, line, cv::DIST_HUBER, 0, 0.01, 0.01);
@@ -170,9 +173,9 @@ SlopeFit fit_slope(const char* side, int wall, int slot, int toward_wall,
 
   if (!std::isfinite(fit.angle_deg) || !std::isfinite(fit.r_squared) || !std::isfinite(fit.rms_residual_px))
     throw Error(fmt::format(
-        "{}: the line fitted to the {} slope is degenerate (angle {}, R^2 {}, rms {} px over {} points); "
-        "check --pixel-aspect, --crop and --threshold",
-        source, side, fit.angle_deg, fit.r_squared, fit.rms_residual_px, fit.points));
+        "{}: the line fitted to the {} slope is degenerate (angle {}, R^2 {}, rms {} px over {} points){}",
+        source, side, fit.angle_deg, fit.r_squared, fit.rms_residual_px, fit.points,
+        hint(o, "; check --pixel-aspect, --crop and --threshold")));
 
   auto row_at = [&](int c) {
     const double x = c * o.pixel_aspect;
@@ -222,10 +225,9 @@ AngleResult measure_piling_angle(const cv::Mat& image, const AngleOptions& o,
   result.binary = keep_large_components(binary, o.min_component_fraction, components);
   if (components == 0)
     throw Error(fmt::format(
-        "{}: no material found (threshold {:.0f}{}, material {} than the threshold); try "
-        "--invert, --threshold or --crop",
-        source, result.threshold, result.otsu ? " by Otsu" : "",
-        o.invert ? "darker" : "brighter"));
+        "{}: no material found (threshold {:.0f}{}, material {} than the threshold){}", source,
+        result.threshold, result.otsu ? " by Otsu" : "", o.invert ? "darker" : "brighter",
+        hint(o, "; try --invert, --threshold or --crop")));
 
   const int rows = result.binary.rows, cols = result.binary.cols;
   result.outline_row.assign(cols, -1);
@@ -244,9 +246,8 @@ AngleResult measure_piling_angle(const cv::Mat& image, const AngleOptions& o,
   if (2 * at_top > with_outline)
     throw Error(fmt::format(
         "{}: material reaches the top edge of the image in {} of {} columns, so the background "
-        "was probably taken as material or the crop cuts the heaps off; try --invert, "
-        "--threshold or --crop",
-        source, at_top, with_outline));
+        "was probably taken as material or the crop cuts the heaps off{}",
+        source, at_top, with_outline, hint(o, "; try --invert, --threshold or --crop")));
 
   // Height profile (y up, pixels) and the columns holding material.
   std::vector<double> height(cols, 0.0);

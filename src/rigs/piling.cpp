@@ -48,6 +48,9 @@ RigParams piling_params(const std::string& variety, bool quick) {
   p.add({"vtk-interval", 0.05, "s", "simulated time between VTK frames", true});
   p.add({"time-step-safety", quick ? 0.25 : 0.15, "1",
          "time step as a fraction of the Rayleigh time of the smallest sub-sphere", true});
+  p.add({"min-r2", 0.5, "1",
+         "a slope whose line fit has R^2 below this (0..1) makes the angle unreliable (as soydem angle --min-r2)",
+         false});
   return p;
 }
 
@@ -75,6 +78,8 @@ std::string piling_config(const RigCommon& c, const RigParams& p) {
   }
   const double n = p.get("particles");
   if (!(n >= 1)) throw Error("--particles: at least one seed");
+  const double min_r2 = p.get("min-r2");
+  if (!(min_r2 >= 0 && min_r2 <= 1)) throw Error(fmt::format("--min-r2: must be in [0, 1], got {}", min_r2));
   const double sd = p.get("size-sd");
   const double r = detail::max_bounding_radius(c, sd);
   const detail::FillRegion fill = detail::fill_region(L, W, H, 0.0, static_cast<std::size_t>(n), r, "piling box");
@@ -112,10 +117,17 @@ std::string piling_config(const RigCommon& c, const RigParams& p) {
 nlohmann::json PilingResult::to_json(const RigCommon& c) const {
   nlohmann::json j;
   detail::add_common_json(j, "piling", c);
-  j["angle_left_deg"] = angle_left_deg;
-  j["angle_right_deg"] = angle_right_deg;
-  j["angle_mean_deg"] = angle_mean_deg;
-  j["fit"] = angle_result_to_json(fit);
+  if (measured) {
+    j["angle_left_deg"] = angle_left_deg;
+    j["angle_right_deg"] = angle_right_deg;
+    j["angle_mean_deg"] = angle_mean_deg;
+    j["fit"] = angle_result_to_json(fit);
+  } else {
+    j["angle_left_deg"] = j["angle_right_deg"] = j["angle_mean_deg"] = nullptr;
+  }
+  j["reliable"] = reliable;
+  j["min_r2"] = min_r2;
+  j["warnings"] = warnings;
   j["particles"] = particles;
   j["particles_in_box"] = particles_left;
   add_to_json(j);
@@ -185,19 +197,45 @@ PilingResult run_piling(const RigCommon& c, const RigParams& p) {
   const cv::Mat front = render_bodies_front_view(sim, box_front_window(p), p.get("pixels-per-mm") * 1e3);
   AngleOptions ao;
   ao.threshold = 127;  // the rendering is exactly 0 / 255
-  res.fit = measure_piling_angle(front, ao, "rendered front view of the piling box");
-  res.angle_left_deg = res.fit.left.angle_deg;
-  res.angle_right_deg = res.fit.right.angle_deg;
-  res.angle_mean_deg = res.fit.angle_mean_deg;
+  ao.option_hints = false;  // soydem angle's --crop, --threshold ... are no options of this rig
+  // The same rule as soydem angle --min-r2: a fit with a low R^2 is no straight slope (a few
+  // seeds, a pile that did not drain into two slopes). The run's results are kept and the
+  // angle is flagged rather than the run refused; no angle at all is an error after
+  // summary.json is written.
+  res.min_r2 = p.get("min-r2");
+  const std::string seeds_left =
+      fmt::format("{} of {} seeds are left in the box", res.particles_left, res.particles);
+  try {
+    res.fit = measure_piling_angle(front, ao, "rendered front view of the piling box");
+    res.angle_left_deg = res.fit.left.angle_deg;
+    res.angle_right_deg = res.fit.right.angle_deg;
+    res.angle_mean_deg = res.fit.angle_mean_deg;
+    for (const auto& [side, f] : {std::pair{"left", &res.fit.left}, std::pair{"right", &res.fit.right}})
+      if (!(f->r_squared >= res.min_r2))
+        res.warnings.push_back(fmt::format(
+            "the {} slope is not a straight line: R^2 = {:.3f} (at least {:g} needed, --min-r2), so its angle of "
+            "{:.2f} deg is not a piling angle; {}: place more seeds (--particles)",
+            side, f->r_squared, res.min_r2, f->angle_deg, seeds_left));
+  } catch (const Error& e) {
+    res.measured = false;
+    res.warnings.push_back(fmt::format("no piling angle: {}; {}: place more seeds (--particles)", e.what(), seeds_left));
+  }
+  res.reliable = res.warnings.empty();
   detail::fill_run_info(res, o, sim);
   if (!dir.temporary() && c.pictures) {
     const std::filesystem::path d(dir.path());
     res.front_view_png = (d / "front_view.png").string();
-    res.fit_png = (d / "front_view_fit.png").string();
     if (!cv::imwrite(res.front_view_png, front)) throw Error(fmt::format("cannot write '{}'", res.front_view_png));
-    write_angle_debug_image(res.fit_png, res.fit);
+    if (res.measured) {
+      res.fit_png = (d / "front_view_fit.png").string();
+      write_angle_debug_image(res.fit_png, res.fit);
+    }
   }
   detail::write_rig_summary(sc, dir, o.report, res.to_json(c), p);
+  if (!res.measured)
+    throw Error(fmt::format("piling rig: {}{}", res.warnings.front(),
+                            dir.temporary() ? ""
+                                            : fmt::format(" (the run's summary.json is in '{}')", dir.path())));
   return res;
 }
 

@@ -72,6 +72,7 @@ SweepResult run_sweep(const std::string& rig, const RigCommon& c, const RigParam
       pt.result = s.angle_mean_deg;
       pt.details = s.to_json(ci);
       pt.details.erase("fit");
+      for (const auto& w : s.warnings) fmt::print(stderr, "warning: sweep {} = {:g}: {}\n", param, values[i], w);
     }
     if (!c.quiet) fmt::print(stderr, "sweep {} = {:g}: {} = {:.3f}\n", param, values[i], r.metric, pt.result);
     r.points.push_back(std::move(pt));

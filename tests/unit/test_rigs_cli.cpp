@@ -81,3 +81,42 @@ TEST_F(RigsCli, ExportedConfigsRunWithSoydemRun) {
     EXPECT_TRUE(fs::exists(dir_ / rig / "summary.json")) << rig;
   }
 }
+
+// A pile of a few seeds has no straight slopes: the rig keeps the run's results but flags the
+// angle with the rule of `soydem angle --min-r2` (it used to print R^2 < 0 as a valid angle),
+// and a pile too small to measure at all still leaves summary.json (it used to be lost).
+TEST_F(RigsCli, PilingFlagsAnAngleOfAFewSeedsAsUnreliable) {
+  const std::string tiny = "piling --quick --threads 1 --no-vtk --settle-time 0.05 --run-time 0.1 ";
+  auto r = soydem(tiny + "--particles 5 --out '" + (dir_ / "five").string() + "'");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("UNRELIABLE"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("warning: the"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--min-r2"), std::string::npos) << r.output;
+  const nlohmann::json s = nlohmann::json::parse(runtest::read_text(dir_ / "five" / "summary.json"));
+  const nlohmann::json& res = s["results"];
+  EXPECT_EQ(res["reliable"], false) << res.dump(2);
+  EXPECT_DOUBLE_EQ(res["min_r2"].get<double>(), 0.5);
+  ASSERT_FALSE(res["warnings"].empty());
+  EXPECT_NE(res["warnings"][0].get<std::string>().find("R^2"), std::string::npos);
+  // The flag is the R^2 rule, side by side.
+  const double r2l = res["fit"]["fit"]["left"]["r_squared"], r2r = res["fit"]["fit"]["right"]["r_squared"];
+  EXPECT_LT(std::min(r2l, r2r), 0.5);
+  EXPECT_EQ(res["warnings"].size(), static_cast<std::size_t>((r2l < 0.5) + (r2r < 0.5)));
+  EXPECT_DOUBLE_EQ(res["params"]["min-r2"]["value"].get<double>(), 0.5);
+
+  // One seed: no slope to fit at all. An error naming what to change, and the results kept.
+  r = soydem(tiny + "--particles 1 --out '" + (dir_ / "one").string() + "'");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("no piling angle"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("--particles"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("--crop"), std::string::npos) << r.output;  // not an option of this rig
+  const nlohmann::json one = nlohmann::json::parse(runtest::read_text(dir_ / "one" / "summary.json"));
+  EXPECT_EQ(one["results"]["reliable"], false);
+  EXPECT_TRUE(one["results"]["angle_mean_deg"].is_null());
+  EXPECT_TRUE(fs::exists(dir_ / "one" / "front_view.png"));
+
+  r = soydem(tiny + "--particles 5 --min-r2 1.5 --export-config '" + (dir_ / "x.yaml").string() + "'");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("--min-r2"), std::string::npos) << r.output;
+}
+
