@@ -80,7 +80,7 @@ std::string piling_config(const RigCommon& c, const RigParams& p) {
   if (!(n >= 1)) throw Error("--particles: at least one seed");
   const double min_r2 = p.get("min-r2");
   if (!(min_r2 >= 0 && min_r2 <= 1)) throw Error(fmt::format("--min-r2: must be in [0, 1], got {}", min_r2));
-  const double sd = p.get("size-sd");
+  const double sd = detail::size_sd(p);
   const double r = detail::max_bounding_radius(c, sd);
   const detail::FillRegion fill = detail::fill_region(L, W, H, 0.0, static_cast<std::size_t>(n), r, "piling box");
   const Aabb& region = fill.region;

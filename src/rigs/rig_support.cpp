@@ -42,7 +42,17 @@ std::string yaml_fill_factory(const RigCommon& c, std::size_t count, const Aabb&
   s += fmt::format("    count: {}\n    method: lattice\n    gap: {}\n    seed: {}\n", count, num(kFillGap), c.seed);
   s += fmt::format("    region: {{lo: {}, hi: {}}}\n", vec(region.lo), vec(region.hi));
   if (size_sd > 0) s += fmt::format("    size_distribution: {{relative_sd: {}, truncation_sd: 2.5}}\n", num(size_sd));
+  else s += "    # no size_distribution: size-sd 0, every seed the variety's mean size\n";
   return s;
+}
+
+double size_sd(const RigParams& p) {
+  const double sd = p.get("size-sd");
+  if (!(sd >= 0 && sd <= kMaxSizeSd))
+    throw Error(fmt::format("--size-sd: the relative standard deviation of the seed sizes L, W, T must lie in "
+                            "[0, {:g}] (0: every seed the mean size), got {:g}",
+                            kMaxSizeSd, sd));
+  return sd;
 }
 
 double max_bounding_radius(const RigCommon& c, double size_sd) {

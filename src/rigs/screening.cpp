@@ -71,7 +71,7 @@ std::string screening_config(const RigCommon& c, const RigParams& p) {
   if (!(p.get("pitch-factor") > 1)) throw Error("--pitch-factor: the hole pitch must exceed the aperture (> 1)");
   if (!(n >= 1)) throw Error("--particles: at least one seed");
   if (D * p.get("pitch-factor") > W) throw Error("--aperture: the holes do not fit across the deck width");
-  const double sd = p.get("size-sd");
+  const double sd = detail::size_sd(p);
   const double r = detail::max_bounding_radius(c, sd);
   // fill_region works in a frame rotated like the deck and returns world coordinates of the
   // box placed with its lower corner at the deck origin: exactly the deck pose.

@@ -1,10 +1,12 @@
 // The rig commands end to end on tiny runs: a screening sweep, the linear contact law in
 // both rigs, and `soydem run` on an exported rig config.
+#include "soydem/rigs.hpp"
 #include "unit/run_test_support.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <filesystem>
 #include <numeric>
 
@@ -120,3 +122,44 @@ TEST_F(RigsCli, PilingFlagsAnAngleOfAFewSeedsAsUnreliable) {
   EXPECT_NE(r.output.find("--min-r2"), std::string::npos) << r.output;
 }
 
+// --size-sd outside the loader's range is refused naming the option (a negative value used to be
+// exported silently without the size distribution, and run to a misleading fill error), and the
+// exported config, loaded back, gives the rig's own seeds with the sizes spread by --size-sd.
+TEST_F(RigsCli, SizeSdIsCheckedAndExportedConfigsKeepTheSizeDistribution) {
+  for (const std::string rig : {"screening", "piling"}) {
+    for (const char* bad : {"-0.1", "0.5"}) {
+      const auto r = soydem(rig + " --quick --size-sd " + bad + " --export-config '" + (dir_ / "bad.yaml").string() + "'");
+      EXPECT_EQ(r.status, 2) << rig << " " << bad << ": " << r.output;
+      EXPECT_NE(r.output.find("--size-sd"), std::string::npos) << r.output;
+      EXPECT_NE(r.output.find("[0, 0.2]"), std::string::npos) << r.output;
+    }
+    const fs::path cfg = dir_ / (rig + ".yaml");
+    const auto r = soydem(rig + " --quick --size-sd 0.1 --export-config '" + cfg.string() + "'");
+    ASSERT_EQ(r.status, 0) << r.output;
+    soydem::rigs::RigCommon c;
+    c.quick = true;
+    soydem::rigs::RigParams p = rig == "screening" ? soydem::rigs::screening_params(c.variety, true)
+                                                   : soydem::rigs::piling_params(c.variety, true);
+    p.set("size-sd", "0.1");
+    const soydem::Scenario exported = soydem::load_scenario_file(cfg.string());
+    const soydem::Scenario own = soydem::load_scenario_text(
+        rig == "screening" ? soydem::rigs::screening_config(c, p) : soydem::rigs::piling_config(c, p), rig);
+    const auto& eb = exported.sim->bodies();
+    const auto& ob = own.sim->bodies();
+    ASSERT_EQ(eb.size(), ob.size()) << rig;
+    std::vector<double> radii;
+    for (std::size_t i = 0; i < eb.size(); ++i) {
+      const double re = exported.sim->templates()[eb.template_index[i]].bounding_radius;
+      EXPECT_EQ(re, own.sim->templates()[ob.template_index[i]].bounding_radius) << rig << " body " << i;
+      EXPECT_EQ(eb.position[i], ob.position[i]) << rig << " body " << i;
+      radii.push_back(re);
+    }
+    // Bounding radii about half the sampled length: spread by about size-sd (0.1) of the mean.
+    const double mean = std::accumulate(radii.begin(), radii.end(), 0.0) / radii.size();
+    double var = 0;
+    for (double x : radii) var += (x - mean) * (x - mean);
+    const double rel_sd = std::sqrt(var / (radii.size() - 1)) / mean;
+    EXPECT_GT(rel_sd, 0.06) << rig;
+    EXPECT_LT(rel_sd, 0.14) << rig;
+  }
+}
