@@ -113,9 +113,10 @@ struct Run {
 };
 
 // Fits one slope. `toward_wall` is -1 for the left slope (wall at small x), +1 for the right.
+// `no_slope` explains (in an error) why the slope has no room, when the caller knows.
 SlopeFit fit_slope(const char* side, int wall, int slot, int toward_wall,
                    const std::vector<int>& outline_row, int rows, const AngleOptions& o,
-                   const std::string& source) {
+                   const std::string& source, const std::string& no_slope) {
   SlopeFit fit;
   fit.wall_column = wall;
   fit.slot_column = slot;
@@ -141,11 +142,11 @@ SlopeFit fit_slope(const char* side, int wall, int slot, int toward_wall,
   fit.last_fit_column = hi;
   if (fit.points < o.min_points)
     throw Error(fmt::format(
-        "{}: the {} slope has only {} outline points (columns {}..{} after excluding {:.0f}% at "
-        "the wall and {:.0f}% at the slot; at least {} needed){}",
-        source, side, fit.points, lo, hi, 100 * o.exclude_wall_fraction,
-        100 * o.exclude_slot_fraction, o.min_points,
-        hint(o, "; check --crop, --threshold, --invert and --exclude")));
+        "{}: the {} slope has only {} outline point{} (columns {}..{} after excluding {:.0f}% at "
+        "the wall and {:.0f}% at the slot; at least {} needed){}{}",
+        source, side, fit.points, fit.points == 1 ? "" : "s", lo, hi, 100 * o.exclude_wall_fraction,
+        100 * o.exclude_slot_fraction, o.min_points, no_slope,
+        hint(o, "; check --crop, --threshold, --invert and --exclude (--debug-image shows the outline)")));
 
   cv::Vec4f line;
   cv::fitLine(pts, line, cv::DIST_HUBER, 0, 0.01, 0.01);
@@ -290,8 +291,22 @@ AngleResult measure_piling_angle(const cv::Mat& image, const AngleOptions& o,
       if (distance(run, result.split_column) == 0) left_slot = run.start, right_slot = run.end;
   }
 
-  result.left = fit_slope("left", first, left_slot, -1, result.outline_row, rows, o, source);
-  result.right = fit_slope("right", last, right_slot, +1, result.outline_row, rows, o, source);
+  // A low part of the outline that reaches an end of the material leaves no slope on that
+  // side: a level layer, a single heap, or a mound (high in the middle), whose valley-rule
+  // split falls at an edge.
+  auto no_slope = [&](const char* side, bool at_end) -> std::string {
+    if (!at_end) return "";
+    return fmt::format(
+        ": the low part of the outline (columns {}..{}, where the two slopes should meet) reaches the {} end of the "
+        "material (column {}), so there is no {} slope: the image shows a level layer, a single heap or a mound "
+        "(high in the middle) rather than the two slopes of a drained box{}",
+        left_slot, right_slot, side, side[0] == 'l' ? first : last, side,
+        hint(o, "; a mound is measured with --split-centre (split at the image centre, its sides get negative angles)"));
+  };
+  result.left = fit_slope("left", first, left_slot, -1, result.outline_row, rows, o, source,
+                          no_slope("left", left_slot <= first));
+  result.right = fit_slope("right", last, right_slot, +1, result.outline_row, rows, o, source,
+                           no_slope("right", right_slot >= last));
   result.angle_mean_deg = 0.5 * (result.left.angle_deg + result.right.angle_deg);
   return result;
 }

@@ -42,6 +42,19 @@ inline cv::Mat make_valley(const ValleySpec& s) {
   return img;
 }
 
+// A mound: one heap high in the middle, sides of `deg` falling to both image edges (the
+// opposite of a drained box), rasterised like make_valley.
+inline cv::Mat make_mound(int width, int height, double deg) {
+  cv::Mat img(height, width, CV_8UC1, cv::Scalar(0));
+  const double t = std::tan(deg2rad(deg));
+  for (int row = 0; row < height; ++row)
+    for (int col = 0; col < width; ++col) {
+      const double x = col + 0.5, y = height - row - 0.5;
+      if (y <= (width / 2.0 - std::abs(x - width / 2.0)) * t) img.at<unsigned char>(row, col) = 255;
+    }
+  return img;
+}
+
 // Gaussian noise of standard deviation sigma plus salt-and-pepper on a fraction of pixels.
 inline cv::Mat add_noise(const cv::Mat& img, double sigma, double salt_pepper, unsigned seed) {
   cv::Mat noisy;

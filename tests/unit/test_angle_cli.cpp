@@ -12,6 +12,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+using soydem::test::make_mound;
 using soydem::test::make_valley;
 using soydem::test::ValleySpec;
 
@@ -151,6 +152,23 @@ TEST_F(AngleCli, OptionRangesAndMeaninglessFitsAreRefused) {
   EXPECT_EQ(out_.find("mean"), std::string::npos) << out_;
   // The clean image passes the default rule.
   EXPECT_EQ(run("angle '" + photo_ + "'"), 0) << err_;
+}
+
+// A mound has no valley to split at: the error says so in plain words and names the option
+// that measures it (it used to say only "the left slope has only 1 outline points" while the
+// docs promised negative angles); with --split-centre its sides are -30 deg.
+TEST_F(AngleCli, AMoundIsExplainedAndMeasuredWithSplitCentre) {
+  const std::string mound = (dir_ / "mound.png").string();
+  ASSERT_TRUE(cv::imwrite(mound, make_mound(880, 800, 30)));
+  EXPECT_EQ(run("angle '" + mound + "'"), 2) << out_;
+  EXPECT_NE(err_.find("left slope has only 1 outline point "), std::string::npos) << err_;
+  EXPECT_NE(err_.find("no left slope"), std::string::npos) << err_;
+  EXPECT_NE(err_.find("mound"), std::string::npos) << err_;
+  EXPECT_NE(err_.find("--split-centre"), std::string::npos) << err_;
+  ASSERT_EQ(run("angle '" + mound + "' --split-centre --json"), 0) << err_;
+  const auto j = nlohmann::json::parse(out_);
+  EXPECT_NEAR(j.at("angle_left_deg").get<double>(), -30, 0.1);
+  EXPECT_NEAR(j.at("angle_right_deg").get<double>(), -30, 0.1);
 }
 
 }  // namespace

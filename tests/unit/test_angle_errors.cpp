@@ -65,7 +65,7 @@ TEST(AngleErrors, SideWithTooFewOutlinePoints) {
   cv::Mat one_heap = make_valley(s);
   one_heap.colRange(440, 880).setTo(0);  // only the left heap is there
   expect_error([&] { measure_piling_angle(one_heap, AngleOptions{}, "half.png"); },
-               {"half.png", "right slope", "outline points"});
+               {"half.png", "right slope", "outline point"});
   cv::Mat flat(400, 600, CV_8UC1, cv::Scalar(0));
   flat.rowRange(300, 400).setTo(255);  // a level layer has no slope at all
   expect_error([&] { measure_piling_angle(flat, AngleOptions{}, "flat.png"); },
@@ -73,6 +73,17 @@ TEST(AngleErrors, SideWithTooFewOutlinePoints) {
   AngleOptions o;
   o.min_points = 100000;
   expect_error([&] { measure_piling_angle(valley(), o, "big.png"); }, {"at least 100000"});
+  // Without soydem angle's options (the piling rig) the message suggests none of them.
+  AngleOptions rig;
+  rig.option_hints = false;
+  try {
+    measure_piling_angle(one_heap, rig, "view");
+    ADD_FAILURE() << "no error thrown";
+  } catch (const soydem::Error& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("no right slope"), std::string::npos) << msg;
+    EXPECT_EQ(msg.find("--"), std::string::npos) << msg;
+  }
 }
 
 TEST(AngleErrors, InvalidOptions) {
