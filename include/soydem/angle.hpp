@@ -55,6 +55,11 @@ enum class SplitRule {
   centre,  // the middle column of the analysed image (crop = inner box, slot in the middle)
 };
 
+// The largest analysed region (the crop, or the whole image) measure_piling_angle accepts, in
+// pixels: the automatic clean-up apertures grow with the image side, so the time grows faster
+// than the pixel count (10^8 px: about 12 s and 0.85 GB; 4*10^8 px took minutes).
+inline constexpr double kMaxAnglePixels = 1e8;
+
 // Limits of the options (measure_piling_angle refuses values outside them): filter and kernel
 // apertures up to 255 px, pixel aspect 1/100 .. 100.
 inline constexpr int kMaxAperturePx = 255;
@@ -105,7 +110,8 @@ struct AngleResult {
 };
 
 // Measures both slopes of the image. `source` names the image in error messages.
-// Throws Error for an empty image, a crop outside the image, invalid options, no material,
+// Throws Error for an empty image, a crop outside the image, an analysed region larger than
+// kMaxAnglePixels, invalid options, no material,
 // material filling the image top (wrong --invert?), a side with too few outline points, or a
 // degenerate line fit (a non-finite angle, R^2 or residual).
 AngleResult measure_piling_angle(const cv::Mat& image, const AngleOptions& options,

@@ -205,6 +205,14 @@ AngleResult measure_piling_angle(const cv::Mat& image, const AngleOptions& o,
           c.width, c.height, image.cols, image.rows));
     result.analysed = c;
   }
+  const double pixels = static_cast<double>(result.analysed.width) * result.analysed.height;
+  if (pixels > kMaxAnglePixels)
+    throw Error(fmt::format(
+        "{}: the {} is {} x {} = {:.3g} pixels, more than the 10^8 the measurement analyses (its "
+        "clean-up takes minutes above that){}",
+        source, o.crop ? "crop (--crop)" : "image", result.analysed.width, result.analysed.height, pixels,
+        hint(o, "; crop it to the inner box with --crop or scale the image down (a photo of the box needs "
+                "a few million pixels)")));
   cv::Mat grey = to_grey8(image(result.analysed), source);
 
   const int median = o.median_px == 0 ? auto_aperture(grey) : o.median_px;

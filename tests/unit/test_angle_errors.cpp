@@ -48,6 +48,19 @@ TEST(AngleErrors, CropOutsideTheImage) {
   }
 }
 
+// An analysed region above 10^8 pixels is refused at once, naming the size and --crop (a
+// 20000 x 20000 image ran for minutes: the automatic clean-up apertures grow with the side); a
+// crop within the limit is analysed.
+TEST(AngleErrors, HugeImagesAreRefusedUnlessCropped) {
+  const cv::Mat huge(10001, 10000, CV_8UC1, cv::Scalar(0));
+  AngleOptions o;
+  o.median_px = o.morph_px = 1;  // so that a missing check fails fast (on "no material")
+  expect_error([&] { measure_piling_angle(huge, o, "huge.png"); },
+               {"huge.png", "10000 x 10001", "10^8", "--crop"});
+  o.crop = cv::Rect(0, 9001, 10000, 1000);
+  expect_error([&] { measure_piling_angle(huge, o, "huge.png"); }, {"huge.png", "no material"});
+}
+
 TEST(AngleErrors, NoMaterial) {
   const cv::Mat black(400, 400, CV_8UC1, cv::Scalar(0));
   expect_error([&] { measure_piling_angle(black, AngleOptions{}, "dark.png"); },
