@@ -106,6 +106,7 @@ struct OutputSpec {
   std::vector<double> snapshot_times;
   double checkpoint_interval = 0;   // 0: none (RunOptions::checkpoint_every overrides)
   std::string snapshot_view = "front";  // front | side | top
+  std::string snapshot_frame = "both";  // particles | walls | both: what the snapshots are framed to
   std::string color_by = "velocity";    // velocity | body | material
   // Rows of regions.csv (counts in the regions, particles removed by each sink): every
   // region_interval seconds, or at region_times; always at the start and the end.

@@ -448,7 +448,9 @@ Runner::Runner(Scenario& scenario, RunOptions options)
   else if (view == "side") impl_->view = io::ViewSpec::side();
   else if (view == "top") impl_->view = io::ViewSpec::top();
   else throw Error(fmt::format("snapshot view '{}': expected front, side or top (outputs.snapshot_view / --view)", view));
-  impl_->view.fit_walls = false;
+  // outputs.snapshot_frame: the particles, the walls (planes are infinite and frame nothing) or both.
+  impl_->view.fit_particles = sc_.outputs.snapshot_frame != "walls";
+  impl_->view.fit_walls = sc_.outputs.snapshot_frame != "particles";
   impl_->color_by = opt_.color_by.empty() ? sc_.outputs.color_by : opt_.color_by;
   if (impl_->color_by != "velocity" && impl_->color_by != "body" && impl_->color_by != "material")
     throw Error(fmt::format("snapshot colouring '{}': expected velocity, body or material (outputs.color_by / --color-by)",
@@ -806,7 +808,11 @@ void Runner::write_snapshot(const std::string& png_path) const {
                                                     : sim.templates()[b.template_index[owner[k]]].material;
   }
   for (const auto& w : sim.wall_groups())
-    for (const auto& shape : w.shapes) scene.walls.push_back(io::transform_surface(shape->surface(0.3), w.pose));
+    for (const auto& shape : w.shapes) {
+      scene.walls.push_back(io::transform_surface(shape->surface(0.3), w.pose));
+      const Aabb b = shape->bounds();  // a plane's is huge: its drawn patch frames nothing
+      scene.wall_unbounded.push_back(!((b.hi - b.lo).array().abs() < 1e6).all());
+    }
   scene.title = fmt::format("t = {:.4f} s", sim.time());
   io::render_scene(scene, impl_->view, png_path);
 }

@@ -326,6 +326,8 @@ void check_scene(const Scene& s) {
     if (!(s.radii[i] >= 0) || !std::isfinite(s.radii[i]))
       throw Error(fmt::format("render: radius {} at index {} is not a finite value >= 0", s.radii[i], i));
   }
+  if (!s.wall_unbounded.empty() && s.wall_unbounded.size() != s.walls.size())
+    throw Error(fmt::format("render: {} walls but {} wall_unbounded flags", s.walls.size(), s.wall_unbounded.size()));
   const std::size_t ne = s.ellipsoid_centers.size();
   if (s.ellipsoid_orientations.size() != ne || s.ellipsoid_semi_axes.size() != ne)
     throw Error(fmt::format("render: {} ellipsoid centres, {} orientations, {} semi-axes", ne,
@@ -416,23 +418,33 @@ RenderedImage render_image(const Scene& scene, const ViewSpec& view) {
       v.add(corner.dot(cam.up));
     }
   } else {
-    for (std::size_t i = 0; i < scene.centers.size(); ++i) {
-      const double cu = scene.centers[i].dot(cam.right), cvv = scene.centers[i].dot(cam.up), r = scene.radii[i];
-      u.add(cu - r), u.add(cu + r), v.add(cvv - r), v.add(cvv + r);
-    }
-    for (std::size_t i = 0; i < scene.ellipsoid_centers.size(); ++i) {
-      // Support function of the ellipsoid: half extent along w is sqrt(w^T M w).
-      const Mat3 R = scene.ellipsoid_orientations[i].normalized().toRotationMatrix();
-      const Mat3 M = R * scene.ellipsoid_semi_axes[i].cwiseAbs2().asDiagonal() * R.transpose();
-      const Vec3& c = scene.ellipsoid_centers[i];
-      const double hu = std::sqrt(cam.right.dot(M * cam.right)), hv = std::sqrt(cam.up.dot(M * cam.up));
-      u.add(c.dot(cam.right) - hu), u.add(c.dot(cam.right) + hu);
-      v.add(c.dot(cam.up) - hv), v.add(c.dot(cam.up) + hv);
-    }
-    if (view.fit_walls || u.empty())
-      for (const SurfaceMesh& m : scene.walls)
+    auto fit_particles = [&] {
+      for (std::size_t i = 0; i < scene.centers.size(); ++i) {
+        const double cu = scene.centers[i].dot(cam.right), cvv = scene.centers[i].dot(cam.up), r = scene.radii[i];
+        u.add(cu - r), u.add(cu + r), v.add(cvv - r), v.add(cvv + r);
+      }
+      for (std::size_t i = 0; i < scene.ellipsoid_centers.size(); ++i) {
+        // Support function of the ellipsoid: half extent along w is sqrt(w^T M w).
+        const Mat3 R = scene.ellipsoid_orientations[i].normalized().toRotationMatrix();
+        const Mat3 M = R * scene.ellipsoid_semi_axes[i].cwiseAbs2().asDiagonal() * R.transpose();
+        const Vec3& c = scene.ellipsoid_centers[i];
+        const double hu = std::sqrt(cam.right.dot(M * cam.right)), hv = std::sqrt(cam.up.dot(M * cam.up));
+        u.add(c.dot(cam.right) - hu), u.add(c.dot(cam.right) + hu);
+        v.add(c.dot(cam.up) - hv), v.add(c.dot(cam.up) + hv);
+      }
+    };
+    auto fit_walls = [&](bool unbounded_too) {
+      for (std::size_t w = 0; w < scene.walls.size(); ++w) {
+        if (!unbounded_too && w < scene.wall_unbounded.size() && scene.wall_unbounded[w]) continue;
+        const SurfaceMesh& m = scene.walls[w];
         for (const auto& t : m.triangles)
           for (int k : t) u.add(m.vertices[k].dot(cam.right)), v.add(m.vertices[k].dot(cam.up));
+      }
+    };
+    if (view.fit_particles) fit_particles();
+    if (view.fit_walls) fit_walls(false);
+    if (u.empty()) fit_particles();  // walls only, but none bounded
+    if (u.empty()) fit_walls(true);  // no particles either: what walls there are
     if (u.empty()) u = {-0.5, 0.5}, v = {-0.5, 0.5};  // nothing to show: a blank 1 m frame
     double extent = std::max(u.hi - u.lo, v.hi - v.lo);
     if (!(extent > 0)) extent = 1e-3;

@@ -792,7 +792,7 @@ Scenario load_scenario_text(const std::string& text, const std::string& name,
   {
     const ConfigNode o = top.section("outputs");
     o.check_keys({"directory", "trajectories", "contacts", "vtk", "snapshots", "checkpoint", "snapshot_view",
-                  "color_by", "regions"});
+                  "snapshot_frame", "color_by", "regions"});
     OutputSpec& out = sc.outputs;
     out.directory = o.string("directory", out.directory);
     if (out.directory.empty()) o.at("directory").fail("the output folder name is empty");
@@ -804,6 +804,10 @@ Scenario load_scenario_text(const std::string& text, const std::string& name,
     out.snapshot_view = o.string("snapshot_view", out.snapshot_view);
     if (out.snapshot_view != "front" && out.snapshot_view != "side" && out.snapshot_view != "top")
       o.at("snapshot_view").fail(fmt::format("unknown view '{}' (use front, side or top)", out.snapshot_view));
+    out.snapshot_frame = o.string("snapshot_frame", out.snapshot_frame);
+    if (out.snapshot_frame != "particles" && out.snapshot_frame != "walls" && out.snapshot_frame != "both")
+      o.at("snapshot_frame").fail(
+          fmt::format("unknown framing '{}' (use particles, walls or both)", out.snapshot_frame));
     out.color_by = o.string("color_by", out.color_by);
     if (out.color_by != "velocity" && out.color_by != "body" && out.color_by != "material")
       o.at("color_by").fail(fmt::format("unknown colouring '{}' (use velocity, body or material)", out.color_by));

@@ -273,6 +273,39 @@ TEST_F(RenderTest, FitToSceneKeepsMarginAndWidth) {
   EXPECT_NEAR(d.cx, 200, 0.1);
 }
 
+// fit_particles / fit_walls choose the frame; a wall flagged unbounded (a plane's patch) is
+// drawn but frames nothing.
+TEST_F(RenderTest, FramingToParticlesWallsOrBothSkipsUnboundedWalls) {
+  Scene s;
+  s.centers = {{0, 0, 0}};
+  s.radii = {0.1};
+  SurfaceMesh wall, plane;
+  wall.vertices = {{-1, 0, 0}, {1, 0, 0}, {1, 0, 0.5}};  // u in [-1, 1], v in [0, 0.5]
+  wall.triangles = {{0, 1, 2}};
+  plane.vertices = {{-5, 0, -5}, {5, 0, -5}, {5, 0, 5}};
+  plane.triangles = {{0, 1, 2}};
+  s.walls = {wall, plane};
+  s.wall_unbounded = {false, true};
+  ViewSpec v = black(ViewSpec::front());
+  v.width = 400;
+  auto extent_u = [&](bool particles, bool walls) {
+    v.fit_particles = particles;
+    v.fit_walls = walls;
+    return 400 / render_image(s, v).projection.pixels_per_metre;  // framed width, m
+  };
+  EXPECT_NEAR(extent_u(true, false), 0.2 * 1.1, 1e-9);   // the sphere, 5 % margins
+  EXPECT_NEAR(extent_u(false, true), 2.0 * 1.1, 1e-9);   // the wall, not the plane
+  EXPECT_NEAR(extent_u(true, true), 2.0 * 1.1, 1e-9);
+  s.walls = {plane};
+  s.wall_unbounded = {true};
+  EXPECT_NEAR(extent_u(false, true), 0.2 * 1.1, 1e-9);   // no bounded wall: the particles
+  s.centers.clear();
+  s.radii.clear();
+  EXPECT_NEAR(extent_u(false, true), 10.0 * 1.1, 1e-9);  // nothing else: the plane's patch
+  s.wall_unbounded = {true, false};
+  EXPECT_THROW(render_image(s, v), Error);  // one flag per wall
+}
+
 TEST_F(RenderTest, TitleStripShiftsTheScene) {
   Scene s = one_black_sphere({0.3, 0.5, 0.6}, 0.1);
   s.title = "t = 0.25 s";

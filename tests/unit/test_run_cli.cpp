@@ -86,6 +86,42 @@ TEST(RunCli, SnapshotsAtChosenTimesViewsAndColours) {
   EXPECT_NE(r.output.find("--snapshot 5"), std::string::npos) << r.output;
 }
 
+// outputs.snapshot_frame: the snapshots show the walls by default (they were framed to the
+// particles only, the walls cut off, with no way to change it); an infinite plane (the paddle,
+// drawn as a 0.3 m patch) frames nothing.
+TEST(RunCli, SnapshotFrameShowsTheWallsByDefault) {
+  const fs::path dir = runtest::temp_dir("cli_frame");
+  auto rows = [&](const std::string& frame) {
+    const std::string key = frame.empty() ? "" : "  snapshot_frame: " + frame + "\n";
+    runtest::write_text(dir / "pile.yaml", runtest::pile_scenario(0.002, "  snapshots: [0.001]\n" + key));
+    const fs::path out = dir / ("out_" + (frame.empty() ? std::string("default") : frame));
+    const auto r = runtest::run_command(
+        fmt::format("'{}' run '{}' --out '{}' --quiet", kBin, (dir / "pile.yaml").string(), out.string()),
+        dir / "log.txt");
+    EXPECT_EQ(r.status, 0) << frame << ": " << r.output;
+    const cv::Mat img = cv::imread((out / "snapshot_0.0010s.png").string());
+    EXPECT_FALSE(img.empty()) << frame;
+    return img.rows;
+  };
+  // 800 px wide scenes plus the 30 px title: the 60 x 100 mm box (with 5 mm margins) is
+  // 800 x 1257 px; the particles, about as high as wide, near 800 x 800 (a frame including the
+  // paddle's 0.3 m patch would be 800 x 800 too).
+  const int particles = rows("particles"), walls = rows("walls"), both = rows("both"), fallback = rows("");
+  EXPECT_LT(particles, 1000);
+  EXPECT_NEAR(walls, 30 + 800 * 0.11 / 0.07, 2);
+  EXPECT_NEAR(both, 30 + 800 * 0.11 / 0.07, 2);
+  EXPECT_EQ(fallback, both);
+
+  runtest::write_text(dir / "bad.yaml", runtest::pile_scenario(0.002, "  snapshot_frame: box\n"));
+  const auto r = runtest::run_command(
+      fmt::format("'{}' run '{}' --out '{}' --quiet", kBin, (dir / "bad.yaml").string(), (dir / "bad").string()),
+      dir / "log.txt");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("outputs.snapshot_frame"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("particles, walls or both"), std::string::npos) << r.output;
+  fs::remove_all(dir);
+}
+
 TEST(RunCli, InterruptThenResumeGivesTheUninterruptedResult) {
   const fs::path dir = runtest::temp_dir("cli_resume");
   // Long enough in wall time to be interrupted in the middle: the simulated duration doubles

@@ -28,6 +28,9 @@ struct Scene {
   std::string scalar_label;         // shown on the colour bar, e.g. "|v| [m/s]"
   std::vector<int> category;        // empty, or per particle: categorical palette
   std::vector<SurfaceMesh> walls;   // world coordinates
+  // Optional, one per wall: true for a finite patch of an infinite surface (a plane), which is
+  // drawn but does not frame the picture. Empty: every wall is bounded.
+  std::vector<bool> wall_unbounded;
   std::string title;                // e.g. "t = 0.25 s"
 };
 
@@ -40,9 +43,11 @@ struct ViewSpec {
   Vec3 direction{0, 1, 0};
   Vec3 up{0, 0, 1};
 
-  // Framing: `bounds` (a world box, shown exactly) or, unset, fit to the spheres (and the
-  // walls too if fit_walls) with margin_fraction of the larger extent on each side.
+  // Framing: `bounds` (a world box, shown exactly) or, unset, fit to the particles if
+  // fit_particles and to the bounded walls if fit_walls, with margin_fraction of the larger
+  // extent on each side. With nothing to fit, the particles, then all walls, are used.
   std::optional<Aabb> bounds;
+  bool fit_particles = true;
   bool fit_walls = false;
   double margin_fraction = 0.05;
   // Scale: pixels_per_metre > 0 fixes it; otherwise the scene area is `width` pixels wide.
