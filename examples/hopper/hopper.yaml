@@ -47,7 +47,7 @@ factories:
     count: 300
     # A box inside the hopper's vertical bin section (|x|, |y| < 50 mm, z 132 to 192 mm). The
     # placement keeps seeds clear of the walls but does not know which side of a wall is
-    # inside: the region must lie inside the hopper.
+    # inside: the region must lie inside the hopper (soydem run warns when a wall cuts it).
     region: {lo: [-0.05, -0.05, 0.133], hi: [0.05, 0.05, 0.175]}
     method: random
 regions:                    # seeds counted by their centre

@@ -137,6 +137,9 @@ struct Scenario {
   std::vector<Sink> sinks;            // sinks: particles removed there are counted
   std::vector<NamedBox> regions;      // regions: particles counted there (each box on its own)
   std::vector<TimedFactory> timed_factories;  // factories with a rate
+  // Load-time warnings ("file:line: 'factories.0.region': ..."): the config loads, but
+  // probably does not do what was meant. soydem run prints them on standard error.
+  std::vector<std::string> warnings;
   // The config as the loader understood it: every key it accepts with its effective value
   // (defaults filled in, lengths in metres, paths absolute). Loading resolved_yaml(resolved)
   // gives the same scenario again.

@@ -51,6 +51,14 @@ std::optional<Placement> place_one(const Aabb& region, double r, const std::vect
                                    const std::vector<double>& radii, const std::vector<WallGroup>* walls,
                                    double gap, std::mt19937_64& rng, int attempts = 200);
 
+// The walls that pass through the interior of `region` (a world box) at their initial poses:
+// a plane with corners of the region on both sides of it or all behind it (the side away from
+// its normal), any other shape one of whose surface triangles meets the region's interior
+// (touching its boundary does not count). One description per wall shape, e.g. "the x+ face of
+// wall 'box' (x = 0.03 m)". Placement keeps particles clear of walls but does not know which
+// side is inside: particles of such a region may be placed outside the container.
+std::vector<std::string> walls_cutting_region(const Aabb& region, const std::vector<WallGroup>& walls);
+
 // A named box, axis-aligned in the frame `frame` (points are taken to that frame first).
 struct NamedBox {
   std::string name;

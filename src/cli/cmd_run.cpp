@@ -70,6 +70,7 @@ void run_command(const RunArgs& a) {
     if (a.file.empty()) throw Error("soydem run: name a scenario file, or --resume DIR to continue a run");
     sc = load_scenario_file(a.file, sets);
   }
+  for (const std::string& w : sc.warnings) fmt::print(stderr, "warning: {}\n", w);
   // Threads do not change the results (fixed summation order), so they are not part of the
   // config a checkpoint must match.
   if (a.threads > 0) omp_set_num_threads(a.threads);

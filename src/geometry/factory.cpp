@@ -1,10 +1,12 @@
 // Initial placement of particles and zone counting.
 #include "soydem/factory.hpp"
+#include "soydem/shapes_wall.hpp"
 
 #include <fmt/core.h>
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numeric>
 #include <unordered_map>
 
@@ -77,7 +79,86 @@ bool clear_of_walls(const std::vector<WallGroup>* walls, const Vec3& c, double r
   return true;
 }
 
+// Whether triangle (a, b, c) meets the box of centre `centre` and half extents `half`
+// (separating axis test: the box axes, the triangle normal and the nine edge cross products;
+// Akenine-Moeller, "Fast 3D triangle-box overlap testing", 2001).
+bool triangle_meets_box(const Vec3& a, const Vec3& b, const Vec3& c, const Vec3& centre, const Vec3& half) {
+  const Vec3 v[3] = {a - centre, b - centre, c - centre};
+  const Vec3 e[3] = {v[1] - v[0], v[2] - v[1], v[0] - v[2]};
+  auto separated = [&](const Vec3& axis) {
+    if (axis.squaredNorm() < 1e-300) return false;  // parallel edges: no axis
+    const double p0 = v[0].dot(axis), p1 = v[1].dot(axis), p2 = v[2].dot(axis);
+    const double r = half.x() * std::abs(axis.x()) + half.y() * std::abs(axis.y()) + half.z() * std::abs(axis.z());
+    return std::min({p0, p1, p2}) > r || std::max({p0, p1, p2}) < -r;
+  };
+  for (int k = 0; k < 3; ++k)
+    if (separated(Vec3::Unit(k))) return false;
+  if (separated(e[0].cross(e[1]))) return false;
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k)
+      if (separated(Vec3::Unit(k).cross(e[i]))) return false;
+  return true;
+}
+
 }  // namespace
+
+std::vector<std::string> walls_cutting_region(const Aabb& region, const std::vector<WallGroup>& walls) {
+  std::vector<std::string> out;
+  const Vec3 centre = 0.5 * (region.lo + region.hi);
+  // The interior only: a wall on the region's boundary (a fill resting on the floor) is fine.
+  const Vec3 half = (0.5 * (region.hi - region.lo)).cwiseMax(0.0) * (1 - 1e-9);
+  static const char* kFace[6] = {"x-", "x+", "y-", "y+", "z-", "z+"};
+  for (const WallGroup& g : walls) {
+    const Pose& pose = g.initial_pose;
+    for (const auto& shape : g.shapes) {
+      if (const auto* plane = dynamic_cast<const PlaneShape*>(shape.get())) {
+        const Vec3 p = pose.to_world(plane->point()), n = pose.rotation * plane->normal();
+        double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+        for (int k = 0; k < 8; ++k) {
+          const Vec3 corner(k & 1 ? region.hi.x() : region.lo.x(), k & 2 ? region.hi.y() : region.lo.y(),
+                            k & 4 ? region.hi.z() : region.lo.z());
+          const double d = (corner - p).dot(n);
+          lo = std::min(lo, d), hi = std::max(hi, d);
+        }
+        const double tol = 1e-9 * (region.hi - region.lo).norm();
+        if (lo < -tol && hi > tol)
+          out.push_back(fmt::format("plane '{}' (through ({:g}, {:g}, {:g}) m) cuts through it", g.name, p.x(), p.y(),
+                                    p.z()));
+        else if (hi <= tol)
+          out.push_back(fmt::format("it lies behind plane '{}' (through ({:g}, {:g}, {:g}) m, on the side away from "
+                                    "its normal)",
+                                    g.name, p.x(), p.y(), p.z()));
+        continue;
+      }
+      const SurfaceMesh m = shape->surface(0);
+      const bool box = dynamic_cast<const BoxShape*>(shape.get()) != nullptr;
+      std::vector<bool> reported(6, false);
+      for (const auto& t : m.triangles) {
+        const Vec3 a = pose.to_world(m.vertices[t[0]]), b = pose.to_world(m.vertices[t[1]]),
+                   c = pose.to_world(m.vertices[t[2]]);
+        if (!triangle_meets_box(a, b, c, centre, half)) continue;
+        if (!box) {
+          out.push_back(fmt::format("wall '{}' ({}) passes through it", g.name, shape->describe()));
+          break;
+        }
+        // A box face: the axis along which the (local) triangle is flat, and which end.
+        const Vec3& la = m.vertices[t[0]];
+        const Aabb bb = shape->bounds();
+        for (int k = 0; k < 3; ++k) {
+          const double span = std::max({std::abs(m.vertices[t[1]][k] - la[k]), std::abs(m.vertices[t[2]][k] - la[k])});
+          if (span > 1e-12 * (bb.hi - bb.lo).norm()) continue;
+          const int face = 2 * k + (std::abs(la[k] - bb.hi[k]) < std::abs(la[k] - bb.lo[k]) ? 1 : 0);
+          if (reported[face]) break;
+          reported[face] = true;
+          out.push_back(fmt::format("the {} face of box '{}' ({} = {:g} m in its frame) passes through it",
+                                    kFace[face], g.name, "xyz"[k], la[k]));
+          break;
+        }
+      }
+    }
+  }
+  return out;
+}
 
 std::vector<Placement> place_particles(const PlacementRequest& req) {
   const std::size_t n = req.radii.size();

@@ -31,6 +31,11 @@ void build_factories(const ConfigNode& factories, const std::optional<ConfigNode
     box.lo = region.vec3("lo");
     box.hi = region.vec3("hi");
     if (!((box.hi - box.lo).array() > 0).all()) region.fail("the region needs hi > lo in x, y and z");
+    for (const std::string& w : walls_cutting_region(box, sim.wall_groups()))
+      sc.warnings.push_back(fmt::format(
+          "{}: '{}': the region of factory '{}' sticks out through a wall: {}; particles are placed anywhere in the "
+          "region clear of the walls, so also outside the container: move the region inside the walls",
+          region.where(), region.path(), name, w));
     PlacementRequest req;
     req.region = box;
     req.walls = &sim.wall_groups();

@@ -133,7 +133,11 @@ WorkDir::~WorkDir() {
   fs::remove_all(path_, ec);
 }
 
-Scenario load_rig(const std::string& yaml, const std::string& name) { return load_scenario_text(yaml, name); }
+Scenario load_rig(const std::string& yaml, const std::string& name) {
+  Scenario sc = load_scenario_text(yaml, name);
+  for (const std::string& w : sc.warnings) fmt::print(stderr, "warning: {}\n", w);  // a rig's fill should have none
+  return sc;
+}
 
 ProcedureOutcome run_procedure(Scenario& sc, const RigCommon& c, const WorkDir& dir, const Procedure& p) {
   Simulation& sim = *sc.sim;

@@ -153,3 +153,50 @@ TEST(ZoneCount, FirstContainingBoxCounts) {
   EXPECT_EQ(t.counts[0], 1u);
   EXPECT_EQ(t.outside, 1u);
 }
+
+// A region that a wall passes through places particles on both sides of it (outside the
+// container too): walls_cutting_region names such walls, and not the walls that only bound it.
+TEST(RegionWalls, PlanesBoxFacesAndMeshesThatCutTheRegionAreNamed) {
+  auto group = [](const std::string& name, std::shared_ptr<const WallShape> s, const Pose& pose = Pose{}) {
+    WallGroup g;
+    g.name = name;
+    g.shapes.push_back(std::move(s));
+    g.initial_pose = pose;
+    return g;
+  };
+  // An open-top box x, y in [0, 0.1], z in [0, 0.2], and a floor plane at z = 0.
+  const std::vector<WallGroup> walls{
+      group("box", std::make_shared<BoxShape>(Vec3(0, 0, 0), Vec3(0.1, 0.1, 0.2),
+                                              BoxShape::XMin | BoxShape::XMax | BoxShape::YMin | BoxShape::YMax)),
+      group("floor", std::make_shared<PlaneShape>(Vec3::Zero(), Vec3::UnitZ()))};
+  auto cut = [&](const Vec3& lo, const Vec3& hi) { return walls_cutting_region(Aabb{lo, hi}, walls); };
+  // Inside, touching the floor and a side wall, or reaching out of the open top: nothing.
+  EXPECT_TRUE(cut({0.01, 0.01, 0.0}, {0.1, 0.09, 0.15}).empty());
+  EXPECT_TRUE(cut({0.01, 0.01, 0.05}, {0.09, 0.09, 0.5}).empty());
+  // Through the x+ face.
+  auto w = cut({0.05, 0.01, 0.05}, {0.15, 0.09, 0.1});
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("x+ face of box 'box'"), std::string::npos) << w[0];
+  // Through the floor plane, and wholly behind it.
+  w = cut({0.01, 0.01, -0.02}, {0.09, 0.09, 0.05});
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("plane 'floor'"), std::string::npos) << w[0];
+  EXPECT_NE(w[0].find("cuts through"), std::string::npos) << w[0];
+  w = cut({0.01, 0.01, -0.05}, {0.09, 0.09, -0.02});
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("behind plane 'floor'"), std::string::npos) << w[0];
+  // Two faces at once (a corner sticking out), each named once.
+  EXPECT_EQ(cut({-0.05, -0.05, 0.05}, {0.05, 0.05, 0.1}).size(), 2u);
+
+  // A posed rectangle (a gate turned 90 deg about x, so it is vertical in the world) through it.
+  Pose turned;
+  turned.rotation = Quat(Eigen::AngleAxisd(kPi / 2, Vec3::UnitX()));
+  turned.translation = Vec3(0.05, 0.05, 0.1);
+  const std::vector<WallGroup> gate{group(
+      "gate", std::make_shared<RectangleShape>(Vec3::Zero(), Vec3::UnitX(), Vec3::UnitY(), 0.02, 0.02, true), turned)};
+  w = walls_cutting_region(Aabb{Vec3(0.0, 0.0, 0.0), Vec3(0.1, 0.1, 0.2)}, gate);
+  ASSERT_EQ(w.size(), 1u);
+  EXPECT_NE(w[0].find("wall 'gate'"), std::string::npos) << w[0];
+  // Beside it (the turned gate spans y 0.05 only, z 0.08 .. 0.12): nothing.
+  EXPECT_TRUE(walls_cutting_region(Aabb{Vec3(0.0, 0.06, 0.0), Vec3(0.1, 0.1, 0.2)}, gate).empty());
+}

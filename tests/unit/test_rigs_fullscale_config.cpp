@@ -60,6 +60,7 @@ TEST(RigsFullScale, DefaultPilingLoadsWithEverySeedInsideTheWalls) {
   EXPECT_GT(top, p.get("box-height"));  // the 4000-seed lattice is about 300 mm high
   Scenario sc = load_scenario_text(text, "full-scale piling");
   ASSERT_EQ(sc.sim->bodies().size(), 4000u);
+  EXPECT_TRUE(sc.warnings.empty()) << sc.warnings.front();  // the fill region cuts no wall
   const double L = p.get("box-length"), W = p.get("box-width");
   for (std::size_t i = 0; i < sc.sim->bodies().size(); ++i) {
     const Vec3& x = sc.sim->bodies().position[i];
@@ -113,6 +114,7 @@ TEST(RigsFullScale, DefaultScreeningLoadsWithEverySeedInsideTheChargingBox) {
     EXPECT_DOUBLE_EQ(2 * wall(cfg, "plugboard")["half_v"].as<double>(), Hw);
     Scenario sc = load_scenario_text(text, "full-scale screening");
     ASSERT_EQ(sc.sim->bodies().size(), 1000u);
+    EXPECT_TRUE(sc.warnings.empty()) << sc.warnings.front();  // the fill region cuts no wall
     const double th = p.get("incline") * kPi / 180;
     const Quat q(Eigen::AngleAxisd(th, Vec3::UnitY()));
     for (std::size_t i = 0; i < sc.sim->bodies().size(); ++i) {

@@ -122,6 +122,30 @@ TEST(RunCli, SnapshotFrameShowsTheWallsByDefault) {
   fs::remove_all(dir);
 }
 
+// A factory region sticking out through a wall is a load-time warning naming the factory's
+// key, its name and the wall (its seeds used to be placed outside the container silently).
+TEST(RunCli, FactoryRegionThroughAWallIsAWarning) {
+  const fs::path dir = runtest::temp_dir("cli_region");
+  auto run = [&](const std::string& region) {
+    runtest::write_text(dir / "pile.yaml", runtest::pile_scenario(0.0005, "", 2) +
+                                               "factories:\n  - {name: fill, template: bean, count: 2, region: " +
+                                               region + "}\n");
+    return runtest::run_command(fmt::format("'{}' run '{}' --out '{}' --quiet", kBin, (dir / "pile.yaml").string(),
+                                            (dir / "out").string()),
+                                dir / "log.txt");
+  };
+  auto r = run("{lo: [0.0, -0.02, 0.06], hi: [0.05, 0.02, 0.09]}");  // the box ends at x = 0.03
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("warning: "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("'factories.0.region'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("factory 'fill'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("x+ face of box 'box'"), std::string::npos) << r.output;
+  r = run("{lo: [0.0, -0.02, 0.06], hi: [0.025, 0.02, 0.09]}");  // inside
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(r.output.find("warning"), std::string::npos) << r.output;
+  fs::remove_all(dir);
+}
+
 TEST(RunCli, InterruptThenResumeGivesTheUninterruptedResult) {
   const fs::path dir = runtest::temp_dir("cli_resume");
   // Long enough in wall time to be interrupted in the middle: the simulated duration doubles
