@@ -48,6 +48,9 @@ struct RunReport {
   // Filled by rigs; a run with sinks or regions puts the particles each sink removed
   // ("sinks": {name: count}) and the final count in each region ("regions") here.
   nlohmann::json results = nlohmann::json::object();
+  // What the run warned about on standard error (summary.json "warnings"): overlaps allowed at
+  // the start, a run with no particles, a factory that found no room...
+  std::vector<std::string> warnings;
 };
 
 // A stop predicate returns a non-empty reason to end the run early (e.g. "at rest").
@@ -132,6 +135,9 @@ class Runner {
   [[noreturn]] void stop_on_blowup(const std::string& message);
   void check_initial_overlaps() const;
   void check_coincident_centres() const;  // part of check_initial_overlaps
+  void check_initial_speeds() const;      // part of check_initial_overlaps
+  // Prints "warning: ..." on standard error (never throws) and keeps it for summary.json.
+  void warn(const std::string& message) const;
   std::string checkpoint_bytes(std::string_view sim_state, std::string_view runner) const;
   void runner_state(std::string& out) const;  // into `out`, its capacity reused
   Scenario& sc_;

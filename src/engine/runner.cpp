@@ -292,6 +292,13 @@ class SignalGuard {
   struct sigaction old_int_ {}, old_term_ {};
 };
 
+// Progress lines and warnings on standard error: a failed write (a full disk, /dev/full, a
+// closed pipe) must not end a run and lose its results, so nothing here throws (fmt::print
+// does on a failed write); what the stream does not take is dropped.
+void print_to_stderr(std::string_view text) {
+  if (std::fwrite(text.data(), 1, text.size(), stderr) != text.size() || std::fflush(stderr) != 0) std::clearerr(stderr);
+}
+
 std::string format_duration(double s) {
   if (!std::isfinite(s) || s < 0) return "?";
   if (s < 60) return fmt::format("{:.0f} s", s);
@@ -427,6 +434,8 @@ struct Runner::Impl {
   std::int64_t blowup_step = -1;  // set by stop_on_blowup: where the run blew up
   double blowup_time = 0;
   std::ostringstream rng_text;  // reused by runner_state()
+  // Warnings of this session (also printed as they come): summary.json "warnings".
+  std::vector<std::string> warnings;
 };
 
 Runner::Runner(Scenario& scenario, RunOptions options)
@@ -645,6 +654,19 @@ std::string body_name(const Scenario& sc, std::int64_t id) {
     return fmt::format("'particles.{}' (body {})", id, id);
   return fmt::format("body {}", id);
 }
+
+// How a wall group is named in the config: its name and, when it is one, its key 'walls.N'.
+std::string wall_name(const Scenario& sc, int group) {
+  const std::string& name = sc.sim->wall_groups()[group].name;
+  const auto it = sc.resolved.find("walls");
+  if (it != sc.resolved.end() && it->is_array())
+    for (std::size_t k = 0; k < it->size(); ++k) {
+      const auto& w = (*it)[k];
+      if (w.is_object() && w.contains("name") && w["name"].is_string() && w["name"].get<std::string>() == name)
+        return fmt::format("wall '{}' ('walls.{}')", name, k);
+    }
+  return fmt::format("wall '{}'", name);
+}
 }  // namespace
 
 // Two bodies whose centres, or two of whose spheres' centres, are the same point: the contact
@@ -703,34 +725,128 @@ void Runner::check_coincident_centres() const {
 
 void Runner::check_initial_overlaps() const {
   check_coincident_centres();
+  check_initial_speeds();
   const Simulation& sim = *sc_.sim;
   const BodyArrays& b = sim.bodies();
-  std::size_t count = 0;
-  double worst = 0;
-  const ParticleContact* worst_c = nullptr;
-  for (const auto& c : sim.particle_contacts()) {
-    const double f = c.overlap / overlap_scale(sim, c);
-    if (f <= opt_.max_initial_overlap) continue;
-    ++count;
-    if (f > worst) {
-      worst = f;
-      worst_c = &c;
+  // Refused, or with allow_initial_overlap a warning (the run then goes on).
+  auto report = [&](const std::string& what, const char* fix) {
+    if (!impl_->allow_overlap)
+      throw Error(what + ". " + fix + ", or set simulation.allow_initial_overlap: true (soydem run --allow-overlap) "
+                                      "to run anyway");
+    warn(fmt::format("{} (allowed by allow_initial_overlap)", what));
+  };
+  {
+    std::size_t count = 0;
+    double worst = 0;
+    const ParticleContact* worst_c = nullptr;
+    for (const auto& c : sim.particle_contacts()) {
+      const double f = c.overlap / overlap_scale(sim, c);
+      if (f <= opt_.max_initial_overlap) continue;
+      ++count;
+      if (f > worst) {
+        worst = f;
+        worst_c = &c;
+      }
+    }
+    if (count > 0) {
+      const Vec3& xa = b.position[worst_c->body_a];
+      const Vec3& xb = b.position[worst_c->body_b];
+      report(fmt::format(
+          "{}: {} pair(s) of particles overlap at the start by more than {:.0f} % of the smaller radius (sphere "
+          "radius, or an ellipsoid's smallest semi-axis); the worst: "
+          "bodies {} at ({:.4g}, {:.4g}, {:.4g}) m and {} at ({:.4g}, {:.4g}, {:.4g}) m overlap by {:.0f} %. They would "
+          "fly apart (the run would blow up)",
+          sc_.source, count, 100 * opt_.max_initial_overlap, b.id[worst_c->body_a], xa.x(), xa.y(), xa.z(),
+          b.id[worst_c->body_b], xb.x(), xb.y(), xb.z(), 100 * worst),
+          "Move them apart");
     }
   }
-  if (count == 0) return;
-  const Vec3& xa = b.position[worst_c->body_a];
-  const Vec3& xb = b.position[worst_c->body_b];
-  const std::string what = fmt::format(
-      "{}: {} pair(s) of particles overlap at the start by more than {:.0f} % of the smaller radius (sphere "
-      "radius, or an ellipsoid's smallest semi-axis); the worst: "
-      "bodies {} at ({:.4g}, {:.4g}, {:.4g}) m and {} at ({:.4g}, {:.4g}, {:.4g}) m overlap by {:.0f} %. They would "
-      "fly apart (the run would blow up)",
-      sc_.source, count, 100 * opt_.max_initial_overlap, b.id[worst_c->body_a], xa.x(), xa.y(), xa.z(),
-      b.id[worst_c->body_b], xb.x(), xb.y(), xb.z(), 100 * worst);
-  if (!impl_->allow_overlap)
-    throw Error(what + ". Move them apart, or set simulation.allow_initial_overlap: true (soydem run --allow-overlap) "
-                       "to run anyway");
-  fmt::print(stderr, "warning: {} (allowed by allow_initial_overlap)\n", what);
+  // Particles sunk into a wall (plane, box, mesh...) beyond the same tolerance: the wall would
+  // throw them out at high speed. A seed resting on a deck overlaps it by far less.
+  {
+    std::vector<char> seen(b.size(), 0);
+    std::size_t count = 0;
+    double worst = 0;
+    const WallContactState* worst_c = nullptr;
+    for (const auto& c : sim.wall_contacts()) {
+      const double f = c.overlap / overlap_scale(sim, c.sphere);
+      if (f <= opt_.max_initial_overlap) continue;
+      if (!seen[c.body]) ++count;
+      seen[c.body] = 1;
+      if (f > worst) {
+        worst = f;
+        worst_c = &c;
+      }
+    }
+    if (count > 0) {
+      const Vec3& x = b.position[worst_c->body];
+      report(fmt::format(
+          "{}: {} particle(s) start inside a wall, overlapping it by more than {:.0f} % of the radius (sphere radius, "
+          "or an ellipsoid's smallest semi-axis); the worst: {} at ({:.4g}, {:.4g}, {:.4g}) m is {:.3g} mm ({:.0f} %) "
+          "inside {}. The wall would throw it out (the run would blow up)",
+          sc_.source, count, 100 * opt_.max_initial_overlap, body_name(sc_, b.id[worst_c->body]), x.x(), x.y(), x.z(),
+          1e3 * worst_c->overlap, 100 * worst, wall_name(sc_, worst_c->group)),
+          "Move them out of the wall");
+    }
+  }
+  // Particles wholly behind a plane wall: a plane pushes only what is on its normal's side, so
+  // they would pass through it (a floor: fall for ever).
+  {
+    std::size_t count = 0;
+    std::int64_t first_id = -1;
+    int first_group = -1;
+    double first_depth = 0;
+    Vec3 first_x = Vec3::Zero();
+    std::vector<char> seen(b.size(), 0);
+    const auto& groups = sim.wall_groups();
+    for (std::size_t g = 0; g < groups.size(); ++g)
+      for (const auto& shape : groups[g].shapes) {
+        const auto* plane = dynamic_cast<const PlaneShape*>(shape.get());
+        if (!plane) continue;
+        const Vec3 point = groups[g].pose.to_world(plane->point());
+        const Vec3 normal = groups[g].pose.rotation * plane->normal();
+        for (std::size_t i = 0; i < b.size(); ++i) {
+          const double r = sim.templates()[b.template_index[i]].bounding_radius;
+          const double d = (b.position[i] - point).dot(normal);
+          if (!(d < -r) || seen[i]) continue;
+          seen[i] = 1;
+          if (count++ == 0) {
+            first_id = b.id[i];
+            first_group = static_cast<int>(g);
+            first_depth = -d;
+            first_x = b.position[i];
+          }
+        }
+      }
+    if (count > 0)
+      report(fmt::format(
+          "{}: {} particle(s) start wholly behind a plane wall (on the side its normal points away from), where the "
+          "plane never touches them: they would pass through it. The first: {} at ({:.4g}, {:.4g}, {:.4g}) m, its "
+          "centre {:.3g} mm behind {}",
+          sc_.source, count, body_name(sc_, first_id), first_x.x(), first_x.y(), first_x.z(), 1e3 * first_depth,
+          wall_name(sc_, first_group)),
+          "Move them to the side its normal points to, or turn the normal round");
+  }
+}
+
+// A body faster than the runaway limit at the start is the config's doing (a velocity in mm/s
+// written as m/s, a typo), not a blow-up: refused before the first step.
+void Runner::check_initial_speeds() const {
+  const Simulation& sim = *sc_.sim;
+  const BodyArrays& b = sim.bodies();
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    const double speed = b.velocity[i].norm();
+    if (!(speed > opt_.max_speed) || !std::isfinite(speed)) continue;
+    throw Error(fmt::format(
+        "{}: {} starts with a speed of {:.4g} m/s, more than the {:.4g} m/s at which the run would call it a "
+        "blow-up (docs/running.md). Velocities are in m/s: give it a smaller one",
+        sc_.source, body_name(sc_, b.id[i]), speed, opt_.max_speed));
+  }
+}
+
+void Runner::warn(const std::string& message) const {
+  impl_->warnings.push_back(message);
+  print_to_stderr(fmt::format("warning: {}\n", message));
 }
 
 // ---------------------------------------------------------------------------------------
@@ -963,6 +1079,7 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
   Simulation& sim = *sc_.sim;
   const bool resumed = impl_->resumed;
   impl_->resumed = false;
+  impl_->warnings.clear();
   if (!resumed) sim.prepare();
   const OutputSpec& o = sc_.outputs;
   const fs::path dir(out_dir_);
@@ -1145,6 +1262,7 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
     rep.particle_steps_per_s = rep.steps_per_s * static_cast<double>(sim.bodies().size());
     rep.sphere_steps_per_s = rep.steps_per_s * static_cast<double>(sim.spheres().size());
   };
+  bool empty_from_start = false;  // warned about at the start
   // A blow-up ends the run with summary.json all the same (docs/running.md): ended_by says
   // "blow-up: ..." with the message, results.blowup where it happened.
   try {
@@ -1157,6 +1275,11 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
       // Initial state: a NaN or runaway given in the config is reported before anything runs.
       const std::string m = find_blowup(false);
       if (!m.empty()) throw BlowUpError(m);
+      empty_from_start = sim.bodies().size() == 0 && sc_.timed_factories.empty();
+      if (empty_from_start)
+        warn(fmt::format("{}: the run has no particles: the config lists none and no factory makes any (only the "
+                         "walls move)",
+                         sc_.source));
       insert_due();
       apply_sinks();
       // The counts at the start, whatever the schedule.
@@ -1218,9 +1341,10 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
     }
     require_sane();
   } catch (const BlowUpError& e) {
-    if (tty && !opt_.quiet) fmt::print(stderr, "\n");
+    if (tty && !opt_.quiet) print_to_stderr("\n");
     close_csv_files();
     rep.ended_by = std::string("blow-up: ") + e.what();
+    rep.warnings = impl_->warnings;
     // The engine is back at the last good state (simulated_time_s, total_steps); where it blew
     // up is results.blowup, the steps done this session count up to the blow-up.
     const bool restored = impl_->blowup_step >= 0;
@@ -1255,12 +1379,23 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
     for (std::size_t k = 0; k < sc_.timed_factories.size(); ++k) {
       const TimedFactory& tf = sc_.timed_factories[k];
       f[tf.name] = {{"inserted", impl_->factory_inserted[k]}, {"requested", tf.templates.size()}};
-      if (!opt_.quiet && impl_->factory_inserted[k] < tf.templates.size() && sim.time() + eps >= tf.start +
+      if (impl_->factory_inserted[k] < tf.templates.size() && sim.time() + eps >= tf.start +
           static_cast<double>(tf.templates.size() - 1) / tf.rate)
-        fmt::print(stderr, "warning: factory '{}' inserted {} of {} particles (no room left in its region)\n", tf.name,
-                   impl_->factory_inserted[k], tf.templates.size());
+        warn(fmt::format("factory '{}' inserted {} of {} particles (no room left in its region)", tf.name,
+                         impl_->factory_inserted[k], tf.templates.size()));
     }
     rep.results["factories"] = f;
+  }
+  // A run that ends with no particles measured nothing at the end (a sink that removed them
+  // all, factories that found no room); a run that had none from the start was warned about then.
+  if (sim.bodies().size() == 0 && rep.signal == 0 && !empty_from_start) {
+    std::string why;
+    for (std::size_t k = 0; k < sc_.sinks.size(); ++k)
+      if (impl_->sink_counts[k] > 0)
+        why += fmt::format("{}sink '{}' removed {}", why.empty() ? "" : ", ", sc_.sinks[k].name, impl_->sink_counts[k]);
+    warn(fmt::format("{}: the run ended at t = {:.6g} s with no particles left{}; the end-of-run results describe an "
+                     "empty scene",
+                     sc_.source, sim.time(), why.empty() ? std::string() : " (" + why + ")"));
   }
   if (!sc_.regions.empty()) {
     nlohmann::json regions = nlohmann::json::object();
@@ -1285,6 +1420,7 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
   // resumed continuation writes the same frames as an uninterrupted run.
   if (o.vtk_interval > 0 && rep.signal == 0) write_vtk_frame();
   report_speed(sim.step_count() - step_start);
+  rep.warnings = impl_->warnings;
   return rep;
 }
 
@@ -1316,6 +1452,7 @@ void Runner::write_summary(const RunReport& r) const {
   j["ended_by"] = r.ended_by;
   j["resumed"] = r.resumed;
   j["checkpoint"] = r.checkpoint.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.checkpoint);
+  j["warnings"] = r.warnings;
   j["results"] = nlohmann::ordered_json::parse(r.results.dump());
   io::write_file_atomically(fs::path(out_dir_) / "summary.json", j.dump(2) + "\n");
 }

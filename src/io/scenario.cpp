@@ -21,6 +21,9 @@ namespace {
 // The most steps a run may take (docs/config.md): 1e10 steps of a single particle are hours;
 // more means a time step or duration in the wrong unit, or a run that would never end.
 constexpr double kMaxRunSteps = 1e10;
+// The farthest a particle given a start velocity may move in one step, as a share of its smallest
+// radius (docs/config.md).
+constexpr double kMaxStartTravelPerStep = 0.25;
 
 std::map<std::string, WallTypeParser>& wall_types() {
   static std::map<std::string, WallTypeParser> m;
@@ -764,6 +767,20 @@ Scenario load_scenario_text(const std::string& text, const std::string& name,
       }
   }
 
+  // The fastest start relative to the particle's size: (|v| + |w| r_bound) / r_min [1/s], and the
+  // key that gives it, checked against the time step once it is known (below).
+  double fastest_rate = 0;
+  std::optional<ConfigNode> fastest_at;
+  auto note_start_speed = [&](const ConfigNode& n, const BodyTemplate& bt) {
+    const Vec3 v = n.has("velocity") ? n.vec3("velocity") : Vec3::Zero();
+    const Vec3 w = n.has("angular_velocity") ? n.vec3("angular_velocity") : Vec3::Zero();
+    const double r_min = bt.min_radius();
+    const double lin = v.norm() / r_min, ang = w.norm() * bt.bounding_radius / r_min;
+    if (!(lin + ang > fastest_rate)) return;
+    fastest_rate = lin + ang;
+    fastest_at = n.at(lin >= ang ? "velocity" : "angular_velocity");
+  };
+
   // --- explicitly listed particles ---
   if (auto p = top.find("particles")) {
     for (const auto& node : p->items()) {
@@ -778,11 +795,15 @@ Scenario load_scenario_text(const std::string& text, const std::string& name,
       const Quat q = q_seed * bt.shape_to_principal.conjugate();
       const Vec3 pos = node.vec3("position") + q_seed * bt.com_in_shape_frame;
       sim.add_body(it->second, pos, q, node.vec3("velocity", Vec3::Zero()), node.vec3("angular_velocity", Vec3::Zero()));
+      note_start_speed(node, bt);
     }
   }
 
   // --- factories (particles in a region; src/rigs/config_factories.cpp) ---
-  if (auto f = top.find("factories")) rigs_internal::build_factories(*f, top.find("templates"), sc, template_index);
+  if (auto f = top.find("factories")) {
+    rigs_internal::build_factories(*f, top.find("templates"), sc, template_index);
+    for (const auto& node : f->items()) note_start_speed(node, sim.templates()[template_index.at(node.string("template"))]);
+  }
 
   // --- sinks and counting regions ---
   if (auto s = top.find("sinks")) read_sinks(*s, sc);
@@ -871,6 +892,21 @@ Scenario load_scenario_text(const std::string& text, const std::string& name,
           .fail(fmt::format("{:.3g} s at a time step of {:.3g} s ({}) is {:.3g} steps, more than the {:.0e} a run may "
                             "take (simulation.duration / simulation.time_step; docs/config.md)",
                             sc.duration, dt, how, steps, kMaxRunSteps));
+  }
+  // A particle given a speed at which it moves more than a quarter of its smallest radius (sub-sphere,
+  // or an ellipsoid's smallest semi-axis) in one step: no step can resolve its collisions (a contact
+  // is found deep at once), and the run would blow up with the time step named as the cause (a
+  // velocity in mm/s written as m/s, a typo). Refused at its key.
+  if (fastest_at && fastest_rate * sim.dt() > kMaxStartTravelPerStep) {
+    const double dt = sim.dt();
+    const bool user_step = settings.time_step > 0;
+    fastest_at->fail(fmt::format(
+        "at this speed the particle moves {:.3g} % of its smallest radius in one time step ({:.3g} s, {}); at most "
+        "{:.0f} % is allowed, beyond which no step resolves a collision (a contact is found deep at once) and the run "
+        "would blow up. Velocities are in m/s (angular velocities in rad/s): give a smaller one, or a smaller "
+        "simulation.time_step",
+        100 * fastest_rate * dt, dt, user_step ? "simulation.time_step" : "chosen automatically",
+        100 * kMaxStartTravelPerStep));
   }
   // The skin the engine uses (prepare() applies its rule for skin 0).
   simn.record("skin", sim.skin());

@@ -54,6 +54,11 @@ void build_factories(const ConfigNode& factories, const std::optional<ConfigNode
     const double start = f.number("start", 0.0);
     if (start < 0) f.at("start").fail("must not be negative");
     if (start > 0 && rate == 0) f.at("start").fail("a start time needs a rate (particles per second)");
+    // The first particle comes at `start`: at or after the end, the factory would insert nothing.
+    if (rate > 0 && start >= sc.duration)
+      f.at("start").fail(fmt::format("the factory's first particle would come at {} s, not before the end of the run "
+                                     "(simulation.duration: {} s): it would insert nothing",
+                                     start, sc.duration));
 
     // One template per particle when sizes are sampled, else the named template for all.
     std::vector<int> tmpl(static_cast<std::size_t>(count), it->second);

@@ -251,6 +251,20 @@ std::vector<BrokenCase> cases() {
       // any is made (it died of std::bad_alloc, or after 4 GB, naming no key).
       {"factories_beyond_body_limit", b + "factories:\n" + "  - {template: ball, count: 2000000, method: lattice, region: {lo: [0, 0, 0.1], hi: [0.05, 0.05, 0.15]}}\n  - {template: ball, count: 2000000, method: lattice, region: {lo: [0, 0, 0.1], hi: [0.05, 0.05, 0.15]}}\n  - {template: ball, count: 2000000, method: lattice, region: {lo: [0, 0, 0.1], hi: [0.05, 0.05, 0.15]}}\n  - {template: ball, count: 2000000, method: lattice, region: {lo: [0, 0, 0.1], hi: [0.05, 0.05, 0.15]}}\n  - {template: ball, count: 2000000, method: lattice, region: {lo: [0, 0, 0.1], hi: [0.05, 0.05, 0.15]}}\n  - {template: ball, count: 2000000, method: lattice, region: {lo: [0, 0, 0.1], hi: [0.05, 0.05, 0.15]}}\n  - {template: ball, count: 2000000, method: lattice, region: {lo: [0, 0, 0.1], hi: [0.05, 0.05, 0.15]}}\n  - {template: ball, count: 2000000, method: lattice, region: {lo: [0, 0, 0.1], hi: [0.05, 0.05, 0.15]}}\n  - {template: ball, count: 2000000, method: lattice, region: {lo: [0, 0, 0.1], hi: [0.05, 0.05, 0.15]}}\n",
        "'factories.8.count': with this factory the scenario has 18000001 bodies", 23},
+      // Absurd start speeds: a particle moving more than a quarter of its radius per step was
+      // reported later as a blow-up blaming the time step.
+      {"particle_speed_absurd", replace(b, "position: [0, 0, 0.02]}", "position: [0, 0, 0.02], velocity: [0, 0, -1.0e6]}"),
+       "'particles.0.velocity': at this speed the particle moves", 13},
+      {"particle_spin_absurd",
+       replace(b, "position: [0, 0, 0.02]}", "position: [0, 0, 0.02], angular_velocity: [1.0e9, 0, 0]}"),
+       "'particles.0.angular_velocity': at this speed the particle moves", 13},
+      {"factory_speed_absurd",
+       b + "factories:\n  - {template: ball, count: 3, velocity: [0, 0, -1.0e5], region: {lo: [0, 0, 0.1], hi: [1, 1, 1]}}\n",
+       "'factories.0.velocity': at this speed the particle moves", 15},
+      // A rate factory whose first particle comes after the end inserted nothing, silently.
+      {"factory_start_after_end",
+       b + "factories:\n  - {template: ball, count: 3, rate: 5, start: 0.5, region: {lo: [0, 0, 0.1], hi: [1, 1, 1]}}\n",
+       "'factories.0.start': the factory's first particle would come at 0.5 s, not before the end of the run", 15},
       {"plate_too_many_holes", replace(b, "type: plane, point: [0, 0, 0], normal: [0, 0, 1]",
                                        "type: perforated_plate, length: 0.1, width: 0.05, hole_diameter: 0.05 mm, "
                                        "pitch: 0.1 mm, lattice: square"),

@@ -2,6 +2,7 @@
 // config whose initial lattice lies inside the (possibly extended) walls. No run.
 #include "soydem/config.hpp"
 #include "soydem/rigs.hpp"
+#include "soydem/runner.hpp"
 
 #include <gtest/gtest.h>
 #include <yaml-cpp/yaml.h>
@@ -9,6 +10,9 @@
 #include <fmt/core.h>
 
 #include <cmath>
+#include <filesystem>
+
+#include <unistd.h>
 
 using namespace soydem;
 using namespace soydem::rigs;
@@ -163,4 +167,32 @@ TEST(RigsFullScale, ScreeningSweepRangesBuild) {
       check(p, fmt::format("{} particles {}", v, n));
     }
   }
+}
+
+// The runner refuses particles that start inside a wall (or behind a plane) and particles too fast
+// for the time step: the full-scale rigs' starts, and the deck-contact seeds released over the
+// deck, must pass those checks. A few steps only.
+TEST(RigsFullScale, StartsPassTheRunnersStartChecks) {
+  auto start = [](const std::string& text, const std::string& what) {
+    SCOPED_TRACE(what);
+    Scenario sc = load_scenario_text(text, what);
+    sc.duration = 3 * sc.sim->dt();
+    sc.outputs = OutputSpec{};
+    RunOptions o;
+    o.out_dir = (std::filesystem::temp_directory_path() / fmt::format("soydem_fullscale_start_{}", ::getpid())).string();
+    o.quiet = true;
+    Runner r(sc, o);
+    RunReport rep;
+    EXPECT_NO_THROW(rep = r.run());
+    EXPECT_TRUE(rep.warnings.empty()) << rep.warnings.front();
+    std::filesystem::remove_all(o.out_dir);
+  };
+  RigCommon c;
+  start(piling_config(c, piling_params("J-17", false)), "full-scale piling");
+  for (const char* v : {"J-17", "Z-39", "S-42"}) {
+    c.variety = v;
+    start(screening_config(c, screening_params(v, false)), fmt::format("full-scale screening {}", v));
+  }
+  c.variety = "J-17";
+  for (int i : {0, 1, 7}) start(deck_contact_config(c, deck_contact_params("J-17", false), i), fmt::format("deck seed {}", i));
 }

@@ -270,3 +270,111 @@ TEST(RunBlowUp, RunawayOverlapIsCaught) {
 }
 
 }  // namespace
+
+// ---------------------------------------------------------------------------------------
+// Particles placed inside a wall, or given an absurd speed, at the start: a config error
+// naming the particle and the wall (they were reported later as a blow-up blaming the time
+// step). A seed resting on a wall is not refused.
+
+namespace {
+
+// A ball of radius 5 mm at height z over a floor plane, inside a box (walls.1).
+std::string ball_over_floor(double z, const std::string& velocity = "[0, 0, 0]", const std::string& extra = "") {
+  return fmt::format(R"(simulation:
+  duration: 0.002
+  gravity: [0, 0, -9.81]
+{}materials:
+  soft: {{density: 1000, youngs_modulus: 1.0e6, poisson_ratio: 0.3}}
+interactions:
+  - {{materials: [soft, soft], restitution: 0.5, friction: 0.3}}
+templates:
+  ball: {{material: soft, sphere: {{radius: 0.005}}}}
+walls:
+  - {{name: floor, type: plane, point: [0, 0, 0], normal: [0, 0, 1], material: soft}}
+  - {{name: bin, type: box, lo: [-0.05, -0.05, -0.1], hi: [0.05, 0.05, 0.1], faces: [x-, x+], material: soft}}
+particles:
+  - {{template: ball, position: [0.02, 0, 0.03]}}
+  - {{template: ball, position: [0, 0, {}], velocity: {}}}
+)",
+                     extra, z, velocity);
+}
+
+// The message of the Error the start check gives ("" when the run starts), failing on a blow-up.
+std::string start_error(const std::string& yaml, const fs::path& dir, bool allow = false,
+                        RunReport* report = nullptr) {
+  Scenario sc = load_scenario_text(yaml, "start.yaml");
+  RunOptions o{dir.string(), true};
+  if (allow) o.allow_initial_overlap = true;
+  Runner r(sc, o);
+  try {
+    const RunReport rep = r.run();
+    if (report) *report = rep;
+  } catch (const BlowUpError& e) {
+    ADD_FAILURE() << "must be refused before running, not blow up: " << e.what();
+  } catch (const Error& e) {
+    EXPECT_EQ(sc.sim->step_count(), 0);
+    return e.what();
+  }
+  return "";
+}
+
+}  // namespace
+
+TEST(RunStart, ParticleSunkIntoAPlaneIsRefusedNamingItAndTheWall) {
+  const fs::path dir = runtest::temp_dir("start_in_plane");
+  // Centre 2 mm above the floor: 3 mm (60 %) inside it.
+  const std::string m = start_error(ball_over_floor(0.002), dir);
+  EXPECT_NE(m.find("start.yaml: 1 particle(s) start inside a wall"), std::string::npos) << m;
+  EXPECT_NE(m.find("'particles.1' (body 1) at (0, 0, 0.002) m is 3 mm (60 %) inside wall 'floor' ('walls.0')"),
+            std::string::npos)
+      << m;
+  EXPECT_NE(m.find("allow_initial_overlap"), std::string::npos) << m;
+}
+
+TEST(RunStart, ParticleSunkIntoABoxFaceIsRefusedNamingItAndTheWall) {
+  const fs::path dir = runtest::temp_dir("start_in_box");
+  std::string yaml = ball_over_floor(0.03);
+  yaml.replace(yaml.find("position: [0, 0, 0.03]"), 22, "position: [0.047, 0, 0.03]");
+  const std::string m = start_error(yaml, dir);
+  EXPECT_NE(m.find("'particles.1' (body 1) at (0.047, 0, 0.03) m is 2 mm (40 %) inside wall 'bin' ('walls.1')"),
+            std::string::npos)
+      << m;
+}
+
+TEST(RunStart, ParticleBehindAFloorPlaneIsRefused) {
+  const fs::path dir = runtest::temp_dir("start_behind_plane");
+  const std::string m = start_error(ball_over_floor(-0.02), dir);
+  EXPECT_NE(m.find("start.yaml: 1 particle(s) start wholly behind a plane wall"), std::string::npos) << m;
+  EXPECT_NE(m.find("'particles.1' (body 1) at (0, 0, -0.02) m, its centre 20 mm behind wall 'floor' ('walls.0')"),
+            std::string::npos)
+      << m;
+}
+
+TEST(RunStart, AllowedWallOverlapIsAWarningInTheSummary) {
+  const fs::path dir = runtest::temp_dir("start_in_plane_allowed");
+  RunReport rep;
+  EXPECT_EQ(start_error(ball_over_floor(0.0045), dir, true, &rep), "");
+  ASSERT_EQ(rep.warnings.size(), 1u);
+  EXPECT_NE(rep.warnings[0].find("inside wall 'floor' ('walls.0')"), std::string::npos) << rep.warnings[0];
+  EXPECT_NE(rep.warnings[0].find("(allowed by allow_initial_overlap)"), std::string::npos) << rep.warnings[0];
+}
+
+TEST(RunStart, ParticleRestingOnTheFloorIsAccepted) {
+  const fs::path dir = runtest::temp_dir("start_on_plane");
+  RunReport rep;
+  // 0.1 mm = 2 % of the radius into the floor (a seed settled on a deck), and exactly touching.
+  EXPECT_EQ(start_error(ball_over_floor(0.0049), dir, false, &rep), "");
+  EXPECT_TRUE(rep.warnings.empty());
+  EXPECT_EQ(start_error(ball_over_floor(0.005), dir), "");
+}
+
+TEST(RunStart, SpeedAboveTheRunawayLimitIsAConfigErrorNotABlowUp) {
+  const fs::path dir = runtest::temp_dir("start_fast");
+  // 150 m/s with a step small enough for the loader's per-step check (0.15 mm of 5 mm a step).
+  const std::string m =
+      start_error(ball_over_floor(0.03, "[150, 0, 0]", "  time_step: 1.0e-6\n"), dir);
+  EXPECT_NE(m.find("start.yaml: 'particles.1' (body 1) starts with a speed of 150 m/s, more than the 100 m/s"),
+            std::string::npos)
+      << m;
+  EXPECT_EQ(m.find("time step"), std::string::npos) << m;
+}

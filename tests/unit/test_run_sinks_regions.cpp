@@ -191,3 +191,62 @@ TEST(SinksAndRegions, AResumedRunWritesTheSameCounts) {
   const auto b = nlohmann::json::parse(runtest::read_text(part / "summary.json"));
   EXPECT_EQ(a["results"], b["results"]);
 }
+
+// A run with no particles, or one that ends with none, measured nothing: it said nothing either.
+// Now a warning on standard error and in summary.json ("warnings").
+namespace {
+
+const char* kOneBall = R"(simulation:
+  duration: 0.002
+  gravity: [0, 0, -9.81]
+materials:
+  grain: {density: 1100, youngs_modulus: 1.0e7, poisson_ratio: 0.3}
+interactions:
+  - {materials: [grain, grain], restitution: 0.3, friction: 0.5}
+templates:
+  ball: {material: grain, sphere: {radius: 3 mm}}
+particles:
+  - {template: ball, position: [0, 0, 0.01]}
+)";
+
+nlohmann::json warnings_of_run(const std::string& yaml, const std::string& name,
+                               const std::vector<std::pair<std::string, std::string>>& sets = {}) {
+  const fs::path dir = fresh_dir(name);
+  Scenario sc = load_scenario_text(yaml, "case.yaml", sets);
+  RunOptions ro;
+  ro.out_dir = dir.string();
+  ro.quiet = true;
+  Runner runner(sc, ro);
+  const RunReport rep = runner.run();
+  runner.write_summary(rep);
+  const auto s = nlohmann::json::parse(runtest::read_text(dir / "summary.json"));
+  EXPECT_EQ(s["warnings"].size(), rep.warnings.size());
+  return s["warnings"];
+}
+
+}  // namespace
+
+TEST(SinksAndRegions, ARunWithNoParticlesWarns) {
+  std::string yaml = kOneBall;
+  yaml.replace(yaml.find("particles:\n"), std::string::npos, "particles: []\n");
+  const nlohmann::json w = warnings_of_run(yaml, "empty");
+  ASSERT_EQ(w.size(), 1u) << w.dump();
+  EXPECT_NE(w[0].get<std::string>().find("case.yaml: the run has no particles: the config lists none and no factory"),
+            std::string::npos)
+      << w.dump();
+}
+
+TEST(SinksAndRegions, ASinkThatRemovesEveryParticleWarnsAtTheEnd) {
+  const nlohmann::json w =
+      warnings_of_run(std::string(kOneBall) + "sinks:\n  - {name: drain, plane: {point: [0, 0, 0.02], normal: [0, 0, 1]}}\n",
+                      "all_removed");
+  ASSERT_EQ(w.size(), 1u) << w.dump();
+  EXPECT_NE(w[0].get<std::string>().find("with no particles left (sink 'drain' removed 1)"), std::string::npos)
+      << w.dump();
+}
+
+TEST(SinksAndRegions, ANormalRunHasNoWarnings) {
+  const nlohmann::json w = warnings_of_run(kOneBall, "no_warnings");
+  EXPECT_TRUE(w.is_array());
+  EXPECT_EQ(w.size(), 0u) << w.dump();
+}
