@@ -29,44 +29,55 @@ CommandRegistrar::CommandRegistrar(std::string sort_key, CommandSetup setup) {
 
 namespace {
 
-// A pipe whose reader has gone (`soydem run ... | head`): with SIGPIPE ignored a write gives
-// EPIPE, and fmt::print turns a failed write into an exception that would end the run without
-// its results. Standard output and standard error, when they are pipes or sockets, are therefore
-// replaced by streams that write to the same descriptor and drop what the reader no longer takes.
-struct PipeStream {
+// A pipe whose reader has gone (`soydem run ... | head`), or a stream that cannot take more (a
+// full disk, /dev/full): fmt::print turns a failed write into an exception that would end the
+// run without its results (and a failed "error: ..." line into a crash). Standard output and
+// standard error, when they are not a terminal, are therefore replaced by streams that write
+// to the same descriptor and drop what cannot be written; standard output remembers why, and
+// the program says so at the end (write_failure_of_stdout).
+struct OutputStream {
   int fd;
-  bool reader_gone = false;
+  bool reader_gone = false;  // EPIPE: nobody reads any more, not an error
+  int failed = 0;            // errno of the first other failed write, 0: none
 };
 
-ssize_t pipe_write(void* cookie, const char* buf, size_t n) {
-  auto* s = static_cast<PipeStream*>(cookie);
+OutputStream g_streams[2] = {{1}, {2}};
+
+ssize_t tolerant_write(void* cookie, const char* buf, size_t n) {
+  auto* s = static_cast<OutputStream*>(cookie);
   size_t done = 0;
-  while (!s->reader_gone && done < n) {
+  while (!s->reader_gone && s->failed == 0 && done < n) {
     const ssize_t w = ::write(s->fd, buf + done, n - done);
     if (w >= 0) {
       done += static_cast<size_t>(w);
     } else if (errno == EPIPE) {
       s->reader_gone = true;
     } else if (errno != EINTR && errno != EAGAIN) {
-      return done > 0 ? static_cast<ssize_t>(done) : -1;
+      s->failed = errno;
     }
   }
   return static_cast<ssize_t>(n);
 }
 
-std::FILE* tolerate_closed_pipe(std::FILE* f, bool unbuffered) {
+std::FILE* tolerate_write_failures(std::FILE* f, bool unbuffered) {
   const int fd = fileno(f);
+  if (fd < 0 || ::isatty(fd)) return f;  // a terminal keeps its stream (line buffering, isatty)
   struct stat st {};
-  if (fd < 0 || ::fstat(fd, &st) != 0 || !(S_ISFIFO(st.st_mode) || S_ISSOCK(st.st_mode))) return f;
-  static PipeStream streams[2] = {{1}, {2}};
-  PipeStream* s = fd == 1 ? &streams[0] : fd == 2 ? &streams[1] : nullptr;
+  if (::fstat(fd, &st) != 0) return f;
+  OutputStream* s = fd == 1 ? &g_streams[0] : fd == 2 ? &g_streams[1] : nullptr;
   if (!s) return f;
   cookie_io_functions_t io{};
-  io.write = pipe_write;
+  io.write = tolerant_write;
   std::FILE* g = ::fopencookie(s, "w", io);
   if (!g) return f;
   if (unbuffered) std::setvbuf(g, nullptr, _IONBF, 0);
   return g;
+}
+
+// After the command: what standard output could not take (0: all of it, or a closed pipe).
+int write_failure_of_stdout() {
+  std::fflush(stdout);
+  return g_streams[0].failed;
 }
 
 // The names of the sub-commands, for the message about an unknown one.
@@ -107,11 +118,11 @@ int parse_error(const CLI::App& app, const CLI::ParseError& e, int argc, char** 
 SOYDEM_START_WITH_HUGE_PAGES();
 
 int main(int argc, char** argv) {
-  // A closed output pipe must not kill a run (and lose its results): writes to it fail instead,
-  // and the streams below drop them.
+  // A closed output pipe or a full disk must not kill a run (and lose its results): writes to
+  // it fail instead, and the streams below drop them.
   std::signal(SIGPIPE, SIG_IGN);
-  stdout = soydem::cli::tolerate_closed_pipe(stdout, false);
-  stderr = soydem::cli::tolerate_closed_pipe(stderr, true);
+  stdout = soydem::cli::tolerate_write_failures(stdout, false);
+  stderr = soydem::cli::tolerate_write_failures(stderr, true);
   soydem::return_freed_memory_promptly();
   CLI::App app{"soydem - discrete element simulation of soybean seeds and other grains"};
   app.set_version_flag("--version", std::string("soydem ") + SOYDEM_VERSION);
@@ -120,18 +131,26 @@ int main(int argc, char** argv) {
   std::sort(registry.begin(), registry.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
   for (auto& [key, setup] : registry) setup(app);
+  int status = 0;
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return soydem::cli::parse_error(app, e, argc, argv);
+    status = soydem::cli::parse_error(app, e, argc, argv);
   } catch (const soydem::Error& e) {
     std::fflush(stdout);
     fmt::print(stderr, "error: {}\n", e.what());
-    return 2;
+    status = 2;
   } catch (const std::exception& e) {
     std::fflush(stdout);
     fmt::print(stderr, "internal error: {}\n", e.what());
-    return 3;
+    status = 3;
   }
-  return 0;
+  if (const int err = soydem::cli::write_failure_of_stdout(); err != 0) {
+    fmt::print(stderr,
+               "error: cannot write to standard output: {}; what the command printed there is lost (the files it "
+               "wrote, such as summary.json, are complete)\n",
+               std::strerror(err));
+    if (status == 0) status = 2;
+  }
+  return status;
 }

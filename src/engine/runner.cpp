@@ -1333,9 +1333,9 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
               format_duration(wall * (1 - frac) / std::max(frac, 1e-9)), sim.bodies().size(),
               sim.touching_contact_count());
           if (tty)
-            fmt::print(stderr, "\r{}\x1b[K", line);
+            print_to_stderr(fmt::format("\r{}\x1b[K", line));
           else
-            fmt::print(stderr, "progress: {}\n", line);
+            print_to_stderr(fmt::format("progress: {}\n", line));
         }
       }
     }
@@ -1362,7 +1362,7 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
     }
     throw;
   }
-  if (tty && !opt_.quiet) fmt::print(stderr, "\n");
+  if (tty && !opt_.quiet) print_to_stderr("\n");
   // A final checkpoint (before the CSV files are closed, so it records their positions):
   // resuming a finished run then only rewrites the last frame.
   // The counts at the end (not for an interrupted run: its continuation writes them).

@@ -82,6 +82,34 @@ TEST_F(CliInput, ClosedOutputPipeDoesNotLoseTheRun) {
   }
 }
 
+// Standard error or standard output on a full disk (/dev/full): fmt::print threw on the failed
+// write, the run died with "internal error" (exit 3), or crashed printing that, and lost its
+// results. Progress lines that cannot be written are dropped; a report that cannot be written
+// is an error after the results are saved.
+TEST_F(CliInput, FullStandardStreamsDoNotLoseTheRun) {
+  if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  struct Case {
+    std::string redirect;
+    int status;
+    const char* message;
+  };
+  for (const Case& c : {Case{"--progress-every 0 2>/dev/full", 0, nullptr},
+                        Case{">/dev/full", 2, "error: cannot write to standard output: No space left on device"},
+                        Case{"--json >/dev/full", 2, "error: cannot write to standard output: No space left on device"}}) {
+    const fs::path out = dir_ / "out";
+    fs::remove_all(out);
+    const auto r = runtest::run_command("{ '" + std::string(SOYDEM_BINARY) + "' run " + cfg() + " --threads 1 --out '" +
+                                            out.string() + "' " + c.redirect + "; }",
+                                        dir_ / "full.txt");
+    EXPECT_EQ(r.status, c.status) << c.redirect << ": " << r.output;
+    EXPECT_EQ(r.output.find("internal error"), std::string::npos) << c.redirect << ": " << r.output;
+    if (c.message) EXPECT_NE(r.output.find(c.message), std::string::npos) << c.redirect << ": " << r.output;
+    const auto j = nlohmann::json::parse(runtest::read_text(out / "summary.json"), nullptr, false);
+    ASSERT_TRUE(j.is_object()) << c.redirect << ": " << r.output;
+    EXPECT_EQ(j.value("ended_by", ""), "duration") << c.redirect;
+  }
+}
+
 TEST_F(CliInput, ParseErrorsExitWith2AndSaySo) {
   expect_refused("run " + cfg() + " --threads abc", {"--threads", "abc"});
   expect_refused("run " + cfg() + " --checkpoint-every -1", {"--checkpoint-every", "-1", "greater than 0"});
