@@ -14,6 +14,7 @@
 #include <optional>
 #include <set>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace soydem {
@@ -127,6 +128,18 @@ struct TimedFactory {
   std::uint64_t seed = 1;
 };
 
+// A file the scenario was built from besides the config itself (an STL mesh, a sphere table):
+// the config key that names it, its path and the hash of the bytes read (content_hash).
+// Checkpoints store them, so that a resume notices a file that changed since (docs/running.md).
+struct InputFile {
+  std::string key;   // "walls.2.file", "templates.bean.spheres_csv"
+  std::string path;  // as read (absolute in the resolved config)
+  std::uint64_t hash = 0;
+};
+
+// FNV-1a, 64 bit, of `bytes`: what checkpoints use for the config and the input files.
+std::uint64_t content_hash(std::string_view bytes);
+
 struct Scenario {
   std::string source;                 // file name (or "<text>")
   std::unique_ptr<Simulation> sim;
@@ -140,6 +153,7 @@ struct Scenario {
   // Load-time warnings ("file:line: 'factories.0.region': ..."): the config loads, but
   // probably does not do what was meant. soydem run prints them on standard error.
   std::vector<std::string> warnings;
+  std::vector<InputFile> input_files;         // in the order the loader read them
   // The config as the loader understood it: every key it accepts with its effective value
   // (defaults filled in, lengths in metres, paths absolute). Loading resolved_yaml(resolved)
   // gives the same scenario again.

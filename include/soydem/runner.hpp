@@ -72,6 +72,7 @@ struct CheckpointFile {
   std::uint64_t config_hash = 0;
   std::string sim_state;       // Simulation::save_state()
   std::string runner_state;    // output schedule, CSV positions, .pvd entries
+  std::vector<InputFile> input_files;  // STL meshes, sphere tables with their hashes (none in version 1)
 };
 
 // For programs that run simulations (the CLI, the benchmarks), once at start: memory freed by a

@@ -62,8 +62,21 @@ void run_command(const RunArgs& a) {
   if (!a.resume.empty()) {
     const CheckpointFile f = read_checkpoint(a.resume);
     checkpoint = f.path;
-    // The config comes from the checkpoint unless a scenario is named (then it must match).
-    sc = a.file.empty() ? load_scenario_text(f.config_text, f.source, sets) : load_scenario_file(a.file, sets);
+    // The config comes from the checkpoint unless a scenario is named (then it must match). Its
+    // errors name the checkpoint: their line numbers count in the stored text, not in the scenario
+    // file, which may have been edited since.
+    if (a.file.empty()) {
+      try {
+        sc = load_scenario_text(f.config_text, f.path + " (stored config)", sets);
+      } catch (const Error& e) {
+        throw Error(fmt::format("{} (the checkpoint holds the resolved config of '{}' as the run began; line numbers "
+                                "count in that stored text)",
+                                e.what(), f.source));
+      }
+      sc.source = f.source;
+    } else {
+      sc = load_scenario_file(a.file, sets);
+    }
     if (out.empty()) out = std::filesystem::path(f.path).parent_path().string();
     if (out.empty()) out = ".";
   } else {

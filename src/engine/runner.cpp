@@ -112,7 +112,22 @@ struct Reader {
 };
 
 constexpr char kCheckpointMagic[8] = {'S', 'O', 'Y', 'D', 'E', 'M', 'C', 'K'};
-constexpr std::uint32_t kCheckpointVersion = 1;
+// 2: a fifth string, the input files (STL meshes, sphere tables) with their hashes. Version 1
+// (without it) is still read.
+constexpr std::uint32_t kCheckpointVersion = 2;
+constexpr std::uint32_t kOldestCheckpointVersion = 1;
+
+// The input files as stored in a checkpoint: count, then key, path and hash of each.
+std::string input_files_bytes(const std::vector<InputFile>& files) {
+  Bytes o;
+  o.put(static_cast<std::uint64_t>(files.size()));
+  for (const InputFile& f : files) {
+    o.put_str(f.key);
+    o.put_str(f.path);
+    o.put(f.hash);
+  }
+  return o.buf;
+}
 constexpr std::uint32_t kRunnerStateVersion = 2;
 
 // ---------------------------------------------------------------------------------------
@@ -312,6 +327,8 @@ std::string resolved_config_text(const Scenario& sc) { return resolved_yaml(sc.r
 
 std::uint64_t config_hash(const std::string& text) { return fnv1a(text); }
 
+std::uint64_t content_hash(std::string_view bytes) { return fnv1a(bytes); }
+
 void return_freed_memory_promptly() {
   // Setting the trim threshold also fixes the mmap threshold at its default (mallopt(3)).
   mallopt(M_TRIM_THRESHOLD, 128 * 1024);
@@ -387,9 +404,9 @@ CheckpointFile read_checkpoint(const std::string& path_in) {
   std::memcpy(&stored_sum, data.data() + data.size() - 8, 8);
   if (fnv1a(std::string_view(data).substr(0, data.size() - 8)) != stored_sum)
     throw Error(fmt::format("checkpoint '{}': corrupt (checksum mismatch); it cannot be used", name));
-  if (version != kCheckpointVersion)
-    throw Error(fmt::format("checkpoint '{}': format version {}, this soydem reads version {}", name, version,
-                            kCheckpointVersion));
+  if (version < kOldestCheckpointVersion || version > kCheckpointVersion)
+    throw Error(fmt::format("checkpoint '{}': format version {}, this soydem reads versions {} to {}", name, version,
+                            kOldestCheckpointVersion, kCheckpointVersion));
   CheckpointFile f;
   f.path = name;
   f.config_hash = hash;
@@ -398,6 +415,19 @@ CheckpointFile read_checkpoint(const std::string& path_in) {
   f.config_text = r.get_str();
   f.sim_state = r.get_str();
   f.runner_state = r.get_str();
+  if (version >= 2) {
+    const std::string list = r.get_str();
+    Reader files{list, fmt::format("checkpoint '{}' (input files)", name)};
+    const auto n = files.get<std::uint64_t>();
+    for (std::uint64_t i = 0; i < n; ++i) {
+      InputFile in;
+      in.key = files.get_str();
+      in.path = files.get_str();
+      in.hash = files.get<std::uint64_t>();
+      f.input_files.push_back(std::move(in));
+    }
+    if (files.pos != files.b.size()) throw Error(files.what + ": extra bytes");
+  }
   if (r.pos != r.b.size()) throw Error(fmt::format("checkpoint '{}': corrupt (extra bytes)", name));
   if (config_hash(f.config_text) != hash)
     throw Error(fmt::format("checkpoint '{}': corrupt (the stored config does not match its hash)", name));
@@ -420,6 +450,7 @@ struct Runner::Impl {
   io::ViewSpec view = io::ViewSpec::front();
   std::string color_by = "velocity";
   std::string config_text;  // resolved config (YAML), stored in checkpoints
+  std::string input_files;  // the scenario's input files with their hashes, as checkpoints store them
   // Set by resume(): CSV positions to continue from.
   bool resumed = false;
   std::optional<std::uint64_t> traj_bytes, contact_bytes, region_bytes, sink_bytes;
@@ -445,6 +476,7 @@ Runner::Runner(Scenario& scenario, RunOptions options)
   fs::create_directories(out_dir_, ec);
   if (ec) throw Error(fmt::format("cannot create the output folder '{}': {}", out_dir_, ec.message()));
   impl_->config_text = resolved_config_text(sc_);
+  impl_->input_files = input_files_bytes(sc_.input_files);
 
   // Options that the command line sets, else the config (its defaults filled in by the loader).
   impl_->checkpoint_every = opt_.checkpoint_every > 0 ? opt_.checkpoint_every : sc_.outputs.checkpoint_interval;
@@ -985,7 +1017,7 @@ std::string Runner::checkpoint_bytes(std::string_view sim_state, std::string_vie
   const std::string source =
       fs::is_regular_file(src, ec) ? fs::absolute(src).lexically_normal().string() : sc_.source;
   const std::string& config = impl_->config_text;
-  const std::string_view parts[] = {source, config, sim_state, runner};
+  const std::string_view parts[] = {source, config, sim_state, runner, impl_->input_files};
   std::uint64_t payload = 0;
   for (std::string_view p : parts) payload += 8 + p.size();
   Bytes out;
@@ -1017,6 +1049,16 @@ void Runner::resume(const std::string& checkpoint_path_in) {
         "checkpoint '{}' was written for a different config (its config hash differs from that of '{}'); "
         "resume it with 'soydem run --resume' alone (the config is stored in the checkpoint) or start a new run",
         f.path, sc_.source));
+  // A wall mesh or sphere table changed since the checkpoint: the stored state belongs to the old
+  // one (triangles, masses), and continuing would not be the same run.
+  for (const InputFile& stored : f.input_files)
+    for (const InputFile& now : sc_.input_files)
+      if (now.key == stored.key && now.hash != stored.hash)
+        throw Error(fmt::format(
+            "checkpoint '{}': the file '{}' ('{}' of its config) has changed since the checkpoint was written (its "
+            "contents differ from those the run was started with); the run cannot continue with another file. "
+            "Restore the file, or start a new run",
+            f.path, now.path, stored.key));
   try {
     sc_.sim->restore_state(f.sim_state);
   } catch (const Error& e) {

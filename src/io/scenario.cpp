@@ -286,6 +286,15 @@ std::string read_path(const ConfigNode& n, const std::string& key) {
   return p;
 }
 
+// Notes a file the scenario is built from, with the hash of its bytes now (Scenario::input_files).
+void note_input_file(const ConfigNode& key, const std::string& path, Scenario& sc) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return;  // the reader has said what is wrong with it
+  std::stringstream ss;
+  ss << in.rdbuf();
+  sc.input_files.push_back({key.path(), absolute_path(path), content_hash(ss.str())});
+}
+
 void build_wall_shapes(const ConfigNode& w, WallGroup& g, Scenario& sc) {
   const std::string type = w.string("type");
   const std::set<std::string> common{"name", "type", "material", "pose", "motion"};
@@ -336,6 +345,7 @@ void build_wall_shapes(const ConfigNode& w, WallGroup& g, Scenario& sc) {
     } catch (const Error& e) {
       w.at("file").fail(e.what());  // the STL's own problem, at the key that names it
     }
+    note_input_file(w.at("file"), file, sc);
   } else if (type == "perforated_plate") {
     keys({"length", "width", "thickness", "hole_diameter", "pitch", "lattice", "perforated_x0", "perforated_x1",
           "edge_clearance"});
@@ -423,6 +433,7 @@ BodyTemplate read_template(const std::string& name, const ConfigNode& t, Scenari
       source = read_path(t, "spheres_csv");
       require_regular_file(t.at("spheres_csv"), source, "sphere table");
       spheres = read_sphere_table(source, unit);
+      note_input_file(t.at("spheres_csv"), source, sc);
     } else {
       for (const auto& row : t.at("spheres").items()) {
         if (!row.is_sequence() || row.items().size() != 4) row.fail("each sphere is [x, y, z, r]");

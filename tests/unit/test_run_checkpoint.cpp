@@ -3,6 +3,7 @@
 // and the same .pvd series. Corrupt and mismatched checkpoints are refused.
 #include "run_test_support.hpp"
 #include "soydem/runner.hpp"
+#include "soydem/shapes_wall.hpp"
 
 #include <gtest/gtest.h>
 
@@ -497,6 +498,91 @@ TEST_F(CheckpointDamage, MissingCheckpointIsNamed) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("checkpoint.bin"), std::string::npos) << e.what();
   }
+}
+
+// A wall mesh changed after the checkpoint was written: the state belongs to the old mesh. It
+// went unnoticed (the config stores only the path); checkpoints now store each input file's hash.
+class CheckpointInputs : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = runtest::temp_dir("ck_inputs");
+    write_floor(0.0);
+    runtest::write_text(dir_ / "ball.yaml", fmt::format(R"(simulation:
+  duration: 0.004
+  gravity: [0, 0, -9.81]
+materials:
+  grain: {{density: 1100, youngs_modulus: 1.0e7, poisson_ratio: 0.3}}
+interactions:
+  - {{materials: [grain, grain], restitution: 0.3, friction: 0.5}}
+templates:
+  ball: {{material: grain, sphere: {{radius: 3 mm}}}}
+walls:
+  - {{name: floor, type: stl, file: floor.stl, material: grain}}
+particles:
+  - {{template: ball, position: [0, 0, 0.004]}}
+outputs:
+  directory: {}
+  checkpoint: 0.002
+)",
+                                                        (dir_ / "out").string()));
+    Scenario sc = load_scenario_file((dir_ / "ball.yaml").string());
+    ASSERT_EQ(sc.input_files.size(), 1u);
+    EXPECT_EQ(sc.input_files[0].key, "walls.0.file");
+    Runner r(sc, RunOptions{(dir_ / "out").string(), true});
+    r.run();
+    ASSERT_TRUE(fs::exists(dir_ / "out" / "checkpoint.bin"));
+  }
+  // A square floor of two triangles at height z.
+  void write_floor(double z) {
+    SurfaceMesh m;
+    m.vertices = {Vec3(-0.05, -0.05, z), Vec3(0.05, -0.05, z), Vec3(0.05, 0.05, z), Vec3(-0.05, 0.05, z)};
+    m.triangles = {{0, 1, 2}, {0, 2, 3}};
+    write_stl((dir_ / "floor.stl").string(), m, StlFormat::Binary);
+  }
+  std::string resume_error() {
+    Scenario sc = load_scenario_file((dir_ / "ball.yaml").string());
+    Runner r(sc, RunOptions{(dir_ / "out").string(), true});
+    try {
+      r.resume((dir_ / "out").string());
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "";
+  }
+  fs::path dir_;
+};
+
+TEST_F(CheckpointInputs, UnchangedMeshResumes) {
+  EXPECT_EQ(resume_error(), "");
+  const CheckpointFile f = read_checkpoint((dir_ / "out").string());
+  ASSERT_EQ(f.input_files.size(), 1u);
+  EXPECT_EQ(f.input_files[0].path, fs::absolute(dir_ / "floor.stl").lexically_normal().string());
+}
+
+TEST_F(CheckpointInputs, MeshChangedSinceTheCheckpointIsRefused) {
+  write_floor(-0.001);
+  const std::string m = resume_error();
+  EXPECT_NE(m.find("checkpoint '" + (dir_ / "out" / "checkpoint.bin").string() + "'"), std::string::npos) << m;
+  EXPECT_NE(m.find("floor.stl' ('walls.0.file' of its config) has changed since the checkpoint was written"),
+            std::string::npos)
+      << m;
+}
+
+// `soydem run --resume DIR` loads the config stored in the checkpoint: its errors quoted lines of
+// that stored text as if they were lines of the scenario file. They name the checkpoint now.
+TEST_F(CheckpointInputs, StoredConfigErrorsNameTheCheckpoint) {
+  fs::remove(dir_ / "floor.stl");
+  const auto r = runtest::run_command(
+      std::string("'") + SOYDEM_BINARY + "' run --resume '" + (dir_ / "out").string() + "' --quiet", dir_ / "log.txt");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("error: " + (dir_ / "out" / "checkpoint.bin").string() + " (stored config):"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("'walls.0.file'"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("the checkpoint holds the resolved config of '" + (dir_ / "ball.yaml").string() +
+                          "' as the run began; line numbers count in that stored text"),
+            std::string::npos)
+      << r.output;
 }
 
 }  // namespace
