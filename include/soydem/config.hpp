@@ -57,6 +57,8 @@ class ConfigNode {
   Vec3 as_vec3() const;
   // A length: a number in metres, or a string with a unit: "7.6 mm", "0.2 m", "2cm".
   double as_length() const;
+  // A point or corner: three lengths, each a number in metres or with a unit ([0, "-50 mm", 0.1]).
+  Vec3 as_length_vec3() const;
   // An angle in degrees: a number, or "11 deg" / "0.2 rad".
   double as_angle_deg() const;
 
@@ -71,6 +73,7 @@ class ConfigNode {
   std::string string(const std::string& key, const std::string& fallback) const;
   bool boolean(const std::string& key, bool fallback) const;
   Vec3 vec3(const std::string& key) const { return at(key).as_vec3(); }
+  Vec3 length_vec3(const std::string& key) const { return at(key).as_length_vec3(); }
   Vec3 vec3(const std::string& key, const Vec3& fallback) const;
   long long integer(const std::string& key, long long fallback, long long lo, long long hi) const;
 

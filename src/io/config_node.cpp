@@ -203,6 +203,13 @@ bool split_unit(const std::string& s, double& value, std::string& unit) {
 }
 }  // namespace
 
+Vec3 ConfigNode::as_length_vec3() const {
+  if (!node_.IsSequence() || node_.size() != 3)
+    fail("expected a list of three lengths [x, y, z] (numbers in m, or with a unit, e.g. ['-50 mm', 0, '2 cm'])");
+  const auto it = items();
+  return {it[0].as_length(), it[1].as_length(), it[2].as_length()};
+}
+
 double ConfigNode::as_length() const {
   if (!node_.IsScalar()) fail("expected a length (a number in m, or e.g. '7.6 mm')");
   double v;

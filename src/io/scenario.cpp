@@ -6,6 +6,7 @@
 #include "engine/contact_key.hpp"
 
 #include <fmt/core.h>
+#include <yaml-cpp/depthguard.h>
 
 #include <algorithm>
 #include <cmath>
@@ -55,6 +56,8 @@ void apply_override(YAML::Node root, const std::string& path, const std::string&
   YAML::Node value_node;
   try {
     value_node = YAML::Load(value);
+  } catch (const YAML::DeepRecursion&) {
+    throw fail(path, "the value is nested too deeply (lists and maps inside one another)");
   } catch (const YAML::Exception& e) {
     throw fail(path, fmt::format("the value is not valid YAML: {}", e.msg));
   }
@@ -108,16 +111,22 @@ void check_duplicate_keys(const YAML::Node& node, const std::string& path, const
   if (!node.IsMap()) return;
   const YAML::Mark mark = node.Mark();
   if (mark.line >= 0 && !seen_maps.insert({mark.pos, mark.line}).second) return;
-  std::map<std::string, int> first_line;
+  std::map<std::string, std::pair<int, int>> first_at;  // key -> line, column (from 1)
   for (auto it = node.begin(); it != node.end(); ++it) {
     if (!it->first.IsScalar()) continue;
     const std::string key = it->first.Scalar();
     const std::string at = path.empty() ? key : path + "." + key;
-    const int line = it->first.Mark().line + 1;
-    auto [prev, fresh] = first_line.emplace(key, line);
-    if (!fresh)
-      throw Error(fmt::format("{}:{}: '{}': the key '{}' is given twice in the same map (lines {} and {}); remove one",
-                              file, line, at, key, prev->second, line));
+    const int line = it->first.Mark().line + 1, column = it->first.Mark().column + 1;
+    auto [prev, fresh] = first_at.emplace(key, std::make_pair(line, column));
+    if (!fresh) {
+      // Both on one line (a flow map {r: 1, r: 2}): "lines 18 and 18" said nothing; the columns do.
+      const std::string where =
+          prev->second.first == line
+              ? fmt::format("twice on line {}, at columns {} and {}", line, prev->second.second, column)
+              : fmt::format("lines {} and {}", prev->second.first, line);
+      throw Error(fmt::format("{}:{}: '{}': the key '{}' is given twice in the same map ({}); remove one", file, line,
+                              at, key, where));
+    }
     check_duplicate_keys(it->second, at, file, seen_maps);
   }
 }
@@ -310,7 +319,7 @@ void build_wall_shapes(const ConfigNode& w, WallGroup& g, Scenario& sc) {
     g.shapes.push_back(std::make_shared<PlaneShape>(w.vec3("point", Vec3::Zero()), n));
   } else if (type == "box") {
     keys({"lo", "hi", "faces"});
-    const Vec3 lo = w.vec3("lo"), hi = w.vec3("hi");
+    const Vec3 lo = w.length_vec3("lo"), hi = w.length_vec3("hi");
     if (!((hi - lo).array() > 0).all()) w.fail("a box needs hi > lo in x, y and z");
     unsigned faces = BoxShape::All;
     if (w.has("faces")) faces = read_box_faces(w.at("faces"));
@@ -398,6 +407,12 @@ BodyTemplate read_template(const std::string& name, const ConfigNode& t, Scenari
     s.check_keys({"radius"});
     const double r = s.length("radius");
     if (!(r > 0)) s.at("radius").fail("must be greater than zero");
+    // "mass must be > 0 (got inf)" named the template, not the radius that made it so.
+    const double mass = density * 4.0 / 3.0 * kPi * r * r * r;
+    if (!std::isfinite(mass) || !std::isfinite(0.4 * mass * r * r))
+      s.at("radius").fail(fmt::format("the radius {} m is too large: the sphere's mass ({} kg/m^3 x its volume) or "
+                                      "moment of inertia is beyond the largest floating-point number",
+                                      r, density));
     return make_sphere_template(name, r, density, material);
   }
   if (t.has("model")) {
@@ -483,8 +498,8 @@ std::vector<double> times(const ConfigNode& o, const char* key, double duration)
 
 Aabb read_lo_hi(const ConfigNode& n) {
   Aabb b;
-  b.lo = n.vec3("lo");
-  b.hi = n.vec3("hi");
+  b.lo = n.length_vec3("lo");
+  b.hi = n.length_vec3("hi");
   if (!((b.hi - b.lo).array() > 0).all()) n.fail("the box needs hi > lo in x, y and z");
   return b;
 }
@@ -605,6 +620,12 @@ Scenario load_scenario_text(const std::string& text, const std::string& name,
   YAML::Node root;
   try {
     root = YAML::Load(text);
+  } catch (const YAML::DeepRecursion& e) {
+    // yaml-cpp's own message for it is "bad file".
+    throw Error(fmt::format("{}:{}: YAML nested too deeply: lists and maps inside one another reach the parser's "
+                            "limit here ({} levels of recursion); a scenario needs only a few levels (an unclosed "
+                            "'[' or '{{' repeated, or a generated file gone wrong?)",
+                            name, e.mark.line + 1, e.depth()));
   } catch (const YAML::ParserException& e) {
     throw Error(fmt::format("{}:{}: YAML syntax error: {}", name, e.mark.line + 1, e.msg));
   } catch (const YAML::Exception& e) {

@@ -28,8 +28,8 @@ void build_factories(const ConfigNode& factories, const std::optional<ConfigNode
     const ConfigNode region = f.at("region");
     region.check_keys({"lo", "hi"});
     Aabb box;
-    box.lo = region.vec3("lo");
-    box.hi = region.vec3("hi");
+    box.lo = region.length_vec3("lo");
+    box.hi = region.length_vec3("hi");
     if (!((box.hi - box.lo).array() > 0).all()) region.fail("the region needs hi > lo in x, y and z");
     for (const std::string& w : walls_cutting_region(box, sim.wall_groups()))
       sc.warnings.push_back(fmt::format(

@@ -17,8 +17,16 @@ double BodyTemplate::min_radius() const {
 
 void BodyTemplate::finalize() {
   const std::string who = fmt::format("body template '{}'", name);
+  if (mass > 0 && !std::isfinite(mass))
+    throw Error(fmt::format("{}: its mass is infinite (density x volume is beyond the largest floating-point "
+                            "number): the particle is far too large or too dense",
+                            who));
   if (!(mass > 0) || !std::isfinite(mass))
     throw Error(fmt::format("{}: mass must be > 0 (got {})", who, mass));
+  if (principal_inertia.array().isInf().any())
+    throw Error(fmt::format("{}: its moments of inertia are infinite (beyond the largest floating-point number): "
+                            "the particle is far too large",
+                            who));
   if (!principal_inertia.allFinite() || !(principal_inertia.minCoeff() > 0))
     throw Error(fmt::format("{}: principal moments of inertia must be > 0", who));
   if (!com_in_shape_frame.allFinite() || !shape_to_principal.coeffs().allFinite())

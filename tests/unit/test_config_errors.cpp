@@ -265,6 +265,21 @@ std::vector<BrokenCase> cases() {
       {"factory_start_after_end",
        b + "factories:\n  - {template: ball, count: 3, rate: 5, start: 0.5, region: {lo: [0, 0, 0.1], hi: [1, 1, 1]}}\n",
        "'factories.0.start': the factory's first particle would come at 0.5 s, not before the end of the run", 15},
+      // Small messages that said the wrong thing: an overflowing radius was "mass must be > 0 (got
+      // inf)" at the template; a key twice on one line was "lines 9 and 9".
+      {"radius_overflows", replace(b, "radius: 0.01", "radius: 1e300"),
+       "'templates.ball.sphere.radius': the radius 1e+300 m is too large", 9},
+      {"duplicate_key_on_one_line", replace(b, "radius: 0.01}", "radius: 0.01, radius: 0.02}"),
+       "the key 'radius' is given twice in the same map (twice on line 9, at columns 36 and 50)", 9},
+      {"box_corner_bad_unit", replace(b, "type: plane, point: [0, 0, 0], normal: [0, 0, 1]",
+                                      "type: box, lo: [\"-50 inch\", 0, 0], hi: [1, 1, 1]"),
+       "'walls.0.lo.0': unknown length unit 'inch'", 11},
+      {"box_corner_two_values", replace(b, "type: plane, point: [0, 0, 0], normal: [0, 0, 1]",
+                                        "type: box, lo: [0, 0], hi: [1, 1, 1]"),
+       "'walls.0.lo': expected a list of three lengths", 11},
+      // yaml-cpp says "bad file" when its recursion limit is reached.
+      {"yaml_nested_too_deeply", "simulation: " + std::string(5000, '[') + std::string(5000, ']') + "\n",
+       "broken.yaml:1: YAML nested too deeply", 1},
       {"plate_too_many_holes", replace(b, "type: plane, point: [0, 0, 0], normal: [0, 0, 1]",
                                        "type: perforated_plate, length: 0.1, width: 0.05, hole_diameter: 0.05 mm, "
                                        "pitch: 0.1 mm, lattice: square"),
@@ -299,6 +314,26 @@ TEST(BrokenConfig, ThereAreAtLeastThirtyCases) { EXPECT_GE(cases().size(), 30u);
 TEST(BrokenConfig, BaseConfigIsValid) {
   Scenario sc = load_scenario_text(kBase, "base.yaml");
   EXPECT_EQ(sc.sim->bodies().size(), 1u);
+}
+
+// Box corners took only plain numbers ("-50 mm" was "expected a number") where every other
+// length takes a unit: walls, regions, sinks and factory regions now take both.
+TEST(BrokenConfig, BoxCornersTakeLengthsWithUnits) {
+  std::string text = replace(kBase, "type: plane, point: [0, 0, 0], normal: [0, 0, 1]",
+                             "type: box, lo: [\"-50 mm\", -0.05, 0], hi: [\"5 cm\", 0.05, \"0.1 m\"]");
+  text += "regions:\n  - {name: zone, lo: [\"-10 mm\", \"-1 cm\", 0], hi: [\"10 mm\", \"1 cm\", \"30 mm\"]}\n";
+  text += "sinks:\n  - {name: bin, box: {lo: [\"-10 mm\", \"-10 mm\", \"-40 mm\"], hi: [\"10 mm\", \"10 mm\", \"-20 mm\"]}}\n";
+  text += "factories:\n  - {template: ball, count: 2, region: {lo: [\"-40 mm\", \"-40 mm\", \"40 mm\"], hi: [\"40 mm\", "
+          "\"40 mm\", \"90 mm\"]}}\n";
+  const Scenario sc = load_scenario_text(text, "units.yaml");
+  EXPECT_EQ(sc.resolved["walls"][0]["lo"], nlohmann::ordered_json::parse("[-0.05, -0.05, 0]"));
+  EXPECT_EQ(sc.resolved["walls"][0]["hi"], nlohmann::ordered_json::parse("[0.05, 0.05, 0.1]"));
+  ASSERT_EQ(sc.regions.size(), 1u);
+  EXPECT_DOUBLE_EQ(sc.regions[0].box.lo.x(), -0.01);
+  EXPECT_DOUBLE_EQ(sc.regions[0].box.hi.z(), 0.03);
+  ASSERT_EQ(sc.sinks.size(), 1u);
+  EXPECT_DOUBLE_EQ(sc.sinks[0].box.box.lo.z(), -0.04);
+  EXPECT_EQ(sc.sim->bodies().size(), 3u);
 }
 
 TEST(BrokenConfig, OverrideOfAMissingListIndexIsAnError) {
