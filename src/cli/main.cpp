@@ -12,6 +12,7 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
+#include <new>
 
 #include <sys/stat.h>
 #include <unistd.h>
@@ -139,6 +140,11 @@ int main(int argc, char** argv) {
   } catch (const soydem::Error& e) {
     std::fflush(stdout);
     fmt::print(stderr, "error: {}\n", e.what());
+    status = 2;
+  } catch (const std::bad_alloc&) {
+    // Where the run and the loader did not say what they were doing (a rig, a model build).
+    std::fflush(stdout);
+    fmt::print(stderr, "error: out of memory: the problem is too large for this machine's memory\n");
     status = 2;
   } catch (const std::exception& e) {
     std::fflush(stdout);

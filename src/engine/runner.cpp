@@ -24,6 +24,7 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <new>
 #include <optional>
 #include <random>
 #include <sstream>
@@ -1403,6 +1404,21 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
       throw BlowUpError(fmt::format("{} (summary.json could not be written: {})", e.what(), w.what()));
     }
     throw;
+  } catch (const std::bad_alloc&) {
+    // The neighbour and contact lists grow with the packing: a bed that fitted at the start may
+    // not fit when it is compressed. The rows written so far are kept.
+    if (tty && !opt_.quiet) print_to_stderr("\n");
+    const std::int64_t step = sim.step_count();
+    const double t = sim.time();
+    const std::size_t bodies = sim.bodies().size(), candidates = sim.candidate_pair_count();
+    try {
+      close_csv_files();
+    } catch (const Error&) {
+    }
+    throw Error(fmt::format("{}: out of memory while running, at step {} (t = {:.6g} s), with {} particles and {} "
+                            "candidate contact pairs; the output rows written so far are kept. Use fewer particles, "
+                            "or a machine with more memory",
+                            sc_.source, step, t, bodies, candidates));
   }
   if (tty && !opt_.quiet) print_to_stderr("\n");
   // A final checkpoint (before the CSV files are closed, so it records their positions):

@@ -13,7 +13,11 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <new>
 #include <sstream>
+
+#include <sys/resource.h>
+#include <unistd.h>
 
 namespace soydem {
 
@@ -25,6 +29,46 @@ constexpr double kMaxRunSteps = 1e10;
 // The farthest a particle given a start velocity may move in one step, as a share of its smallest
 // radius (docs/config.md).
 constexpr double kMaxStartTravelPerStep = 0.25;
+
+// Memory a run needs, roughly, from bench/RESULTS.md (2026-12-16, settled beds, contacts and
+// neighbour lists included): 1.88 KB a single-sphere body, 7.1 KB a 13-sphere clump; so about
+// 1.45 KB a body and 0.43 KB a sphere (docs/running.md).
+constexpr double kBytesPerBody = 1.45 * 1024, kBytesPerSphere = 0.43 * 1024;
+
+double estimated_memory(std::uint64_t bodies, std::uint64_t spheres) {
+  return kBytesPerBody * static_cast<double>(bodies) + kBytesPerSphere * static_cast<double>(spheres);
+}
+
+// The memory a run may use, bytes (0: unknown): the physical memory, or less when a limit of the
+// process (ulimit -v, ulimit -d) or of its control group (a container's memory.max) says so.
+// memory_limit_source() names the smallest one, for the message.
+std::string& limit_source() {
+  static std::string s;
+  return s;
+}
+std::uint64_t memory_available() {
+  std::uint64_t best = 0;
+  auto consider = [&](std::uint64_t v, const char* what) {
+    if (v == 0 || (best != 0 && v >= best)) return;
+    best = v;
+    limit_source() = what;
+  };
+  const long pages = ::sysconf(_SC_PHYS_PAGES), page = ::sysconf(_SC_PAGE_SIZE);
+  if (pages > 0 && page > 0) consider(static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(page), "this machine has");
+  for (int which : {RLIMIT_AS, RLIMIT_DATA}) {
+    struct rlimit rl {};
+    if (::getrlimit(which, &rl) == 0 && rl.rlim_cur != RLIM_INFINITY)
+      consider(static_cast<std::uint64_t>(rl.rlim_cur),
+               which == RLIMIT_AS ? "the process may use (ulimit -v)" : "the process may use (ulimit -d)");
+  }
+  for (const char* cg : {"/sys/fs/cgroup/memory.max", "/sys/fs/cgroup/memory/memory.limit_in_bytes"}) {
+    std::ifstream in(cg);
+    unsigned long long v = 0;
+    if (in >> v) consider(v, "its control group (container) allows");
+  }
+  return best;
+}
+const std::string& memory_limit_source() { return limit_source(); }
 
 std::map<std::string, WallTypeParser>& wall_types() {
   static std::map<std::string, WallTypeParser> m;
@@ -614,8 +658,10 @@ void register_template_source(const std::string& key, TemplateParser parser) {
   template_sources()[key] = std::move(parser);
 }
 
-Scenario load_scenario_text(const std::string& text, const std::string& name,
-                            const std::vector<std::pair<std::string, std::string>>& overrides) {
+namespace {
+
+Scenario load_scenario(const std::string& text, const std::string& name,
+                       const std::vector<std::pair<std::string, std::string>>& overrides) {
   auto file = std::make_shared<const std::string>(name);
   YAML::Node root;
   try {
@@ -797,6 +843,48 @@ Scenario load_scenario_text(const std::string& text, const std::string& name,
               "than the {} the engine can hold",
               total, engine::kMaxBodies));
       }
+    // The memory the run will need against what the machine (or the process's limits) has: 14
+    // million single spheres need about 26 GB and died of std::bad_alloc part-way through the
+    // placement. Counted from the templates each listed particle and factory names.
+    const std::uint64_t available = memory_available();
+    if (available > 0) {
+      auto spheres_of = [&](const YAML::Node& tn) -> std::uint64_t {
+        if (!tn.IsDefined() || !tn.IsScalar()) return 1;
+        const auto it = template_index.find(tn.Scalar());
+        return it == template_index.end() ? 1 : std::max<std::size_t>(1, sim.templates()[it->second].spheres.size());
+      };
+      std::uint64_t bodies = 0, spheres = 0;
+      auto check = [&](const ConfigNode& at) {
+        const double need = estimated_memory(bodies, spheres);
+        if (!(need > static_cast<double>(available))) return;
+        at.fail(fmt::format(
+            "{} bodies of {} spheres in all{} need about {:.1f} GB of memory (about {:.2f} KB a body and {:.2f} KB a "
+            "sphere, docs/running.md), more than the {:.1f} GB {}: the run would die of lack of memory. Use fewer "
+            "particles",
+            bodies, spheres, at.path() == "particles" ? "" : " (listed particles and factory counts so far)",
+            need / 1e9, kBytesPerBody / 1024, kBytesPerSphere / 1024, static_cast<double>(available) / 1e9,
+            memory_limit_source()));
+      };
+      if (plist.IsSequence()) {
+        for (const auto& p : plist) {
+          ++bodies;
+          spheres += p.IsMap() ? spheres_of(p["template"]) : 1;
+        }
+        check(top.at("particles"));
+      }
+      if (flist.IsSequence())
+        for (std::size_t i = 0; i < flist.size(); ++i) {
+          const YAML::Node c = flist[i].IsMap() ? flist[i]["count"] : YAML::Node();
+          if (!c.IsDefined() || !c.IsScalar()) continue;
+          const double v = std::strtod(c.Scalar().c_str(), nullptr);
+          if (!(v > 0) || !std::isfinite(v)) continue;
+          const auto n = static_cast<std::uint64_t>(std::min(v, 1e12));
+          bodies += n;
+          spheres += n * spheres_of(flist[i]["template"]);
+          if (estimated_memory(bodies, spheres) > static_cast<double>(available))
+            check(top.at("factories").items()[i].at("count"));
+        }
+    }
   }
 
   // The fastest start relative to the particle's size: (|v| + |w| r_bound) / r_min [1/s], and the
@@ -951,6 +1039,24 @@ Scenario load_scenario_text(const std::string& text, const std::string& name,
     if (!res.contains(map)) res[map] = nlohmann::ordered_json::object();
   sc.resolved = std::move(res);
   return sc;
+}
+
+}  // namespace
+
+Scenario load_scenario_text(const std::string& text, const std::string& name,
+                            const std::vector<std::pair<std::string, std::string>>& overrides) {
+  try {
+    return load_scenario(text, name, overrides);
+  } catch (const std::bad_alloc&) {
+    // What the estimate before the bodies did not foresee (a huge YAML file, sampled templates).
+    const std::uint64_t available = memory_available();
+    throw Error(fmt::format("{}: out of memory while loading the scenario (reading it and building its templates, "
+                            "walls and particles){}",
+                            name,
+                            available > 0 ? fmt::format("; {:.1f} GB {}", static_cast<double>(available) / 1e9,
+                                                        memory_limit_source())
+                                          : std::string()));
+  }
 }
 
 Scenario load_scenario_file(const std::string& path, const std::vector<std::pair<std::string, std::string>>& overrides) {

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -463,4 +464,33 @@ TEST(BrokenConfig, CliExitsWithStatusTwoAndNamesTheFile) {
   EXPECT_NE(text.find("error: "), std::string::npos) << text;
   EXPECT_NE(text.find("broken.yaml:5"), std::string::npos) << text;
   EXPECT_NE(text.find("materials.glass.density"), std::string::npos) << text;
+}
+
+// A scenario that needs more memory than the process may have: it died of std::bad_alloc part-way
+// through placing its particles (14 million spheres, 26 GB). The estimate refuses it before any
+// body is made, here under a 3 GB limit (ulimit -v) for 2 million spheres (about 3.9 GB).
+TEST(BrokenConfig, ScenarioBeyondTheMemoryIsRefusedBeforeAnyBodyIsMade) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "soydem_broken_memory";
+  fs::create_directories(dir);
+  const fs::path cfg = dir / "big.yaml";
+  std::ofstream(cfg) << replace(kBase, "particles:\n  - {template: ball, position: [0, 0, 0.02]}\n",
+                                "factories:\n"
+                                "  - {template: ball, count: 1000000, method: lattice, region: {lo: [-5, -5, 0.1], hi: [5, 5, 10]}}\n"
+                                "  - {template: ball, count: 1000000, method: lattice, region: {lo: [-5, -5, 11], hi: [5, 5, 20]}}\n");
+  const std::string cmd = "ulimit -v 3000000; timeout 120 " + std::string(SOYDEM_BINARY) + " run " + cfg.string() +
+                          " --out " + (dir / "out").string() + " --quiet > " + (dir / "log.txt").string() + " 2>&1";
+  const auto t0 = std::chrono::steady_clock::now();
+  const int status = std::system(("bash -c '" + cmd + "'").c_str());
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(WIFEXITED(status));
+  std::ifstream log(dir / "log.txt");
+  const std::string text((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(WEXITSTATUS(status), 2) << text;
+  EXPECT_NE(text.find("error: " + cfg.string() + ":14: 'factories.1.count': 2000000 bodies of 2000000 spheres in all "
+                      "(listed particles and factory counts so far) need about 3.9 GB of memory"),
+            std::string::npos)
+      << text;
+  EXPECT_NE(text.find("more than the 3.1 GB the process may use (ulimit -v)"), std::string::npos) << text;
+  EXPECT_LT(s, 20.0) << "refused only after " << s << " s";
 }

@@ -378,3 +378,25 @@ TEST(RunStart, SpeedAboveTheRunawayLimitIsAConfigErrorNotABlowUp) {
       << m;
   EXPECT_EQ(m.find("time step"), std::string::npos) << m;
 }
+
+// Memory that runs out during a run (the contact lists of a compressed bed) ended the program
+// with std::bad_alloc ("internal error", or a crash): an Error saying what was being done.
+TEST(RunStart, OutOfMemoryDuringTheRunIsAClearError) {
+  const fs::path dir = runtest::temp_dir("run_out_of_memory");
+  Scenario sc = load_scenario_text(runtest::pile_scenario(0.01, "  trajectories: 0.001\n"), "pile.yaml");
+  Runner r(sc, RunOptions{dir.string(), true});
+  try {
+    r.run({}, [](const Simulation& s) {
+      if (s.step_count() == 120) throw std::bad_alloc();
+    });
+    FAIL() << "no error";
+  } catch (const BlowUpError& e) {
+    FAIL() << e.what();
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("pile.yaml: out of memory while running, at step 120 (t = "), std::string::npos) << m;
+    EXPECT_NE(m.find("with 27 particles"), std::string::npos) << m;
+  }
+  // The rows written before are kept, in the finished file.
+  EXPECT_GT(runtest::read_text(dir / "trajectories.csv").size(), 100u);
+}
