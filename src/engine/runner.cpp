@@ -1291,11 +1291,19 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
 
   // The CSV files closed with the rows written so far, and this session's figures (at the end of
   // a run and after a blow-up alike).
+  // One that cannot be finished (a full disk) does not keep the others open: the first error is
+  // thrown after all are closed.
   auto close_csv_files = [&] {
+    std::optional<Error> failed;
     for (auto* csv : {&impl_->trajectories, &impl_->contacts, &impl_->regions, &impl_->sinks}) {
-      if (*csv) (*csv)->finish();
+      try {
+        if (*csv) (*csv)->finish();
+      } catch (const Error& e) {
+        if (!failed) failed = e;
+      }
       csv->reset();
     }
+    if (failed) throw *failed;
   };
   auto report_speed = [&](std::int64_t steps) {
     rep.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -1306,6 +1314,7 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
     rep.sphere_steps_per_s = rep.steps_per_s * static_cast<double>(sim.spheres().size());
   };
   bool empty_from_start = false;  // warned about at the start
+  bool stepping = false;          // past the start checks
   // A blow-up ends the run with summary.json all the same (docs/running.md): ended_by says
   // "blow-up: ..." with the message, results.blowup where it happened.
   try {
@@ -1330,6 +1339,7 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
       outputs_due();
     }
     remember_good();
+    stepping = true;
     while (sim.time() + eps < t_end) {
       sim.step();
       insert_due();
@@ -1404,6 +1414,24 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
       throw BlowUpError(fmt::format("{} (summary.json could not be written: {})", e.what(), w.what()));
     }
     throw;
+  } catch (const Error& e) {
+    // An output that cannot be written (a full disk) or a rig's error during the steps: the other
+    // files are finished with the rows written so far and summary.json says how the run ended,
+    // as far as they can still be written; the error goes on to the caller.
+    if (!stepping) throw;
+    if (tty && !opt_.quiet) print_to_stderr("\n");
+    try {
+      close_csv_files();
+    } catch (const Error&) {
+    }
+    rep.ended_by = std::string("error: ") + e.what();
+    report_speed(sim.step_count() - step_start);
+    rep.warnings = impl_->warnings;
+    try {
+      write_summary(rep);
+    } catch (const Error&) {
+    }
+    throw;
   } catch (const std::bad_alloc&) {
     // The neighbour and contact lists grow with the packing: a bed that fitted at the start may
     // not fit when it is compressed. The rows written so far are kept.
@@ -1426,7 +1454,19 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
   // The counts at the end (not for an interrupted run: its continuation writes them).
   if (rep.signal == 0 && impl_->regions && impl_->last_region_row != sim.time()) region_row();
   if (rep.signal == 0 && ck_every > 0) rep.checkpoint = write_checkpoint();
-  close_csv_files();
+  try {
+    close_csv_files();
+  } catch (const Error& e) {
+    // The last rows could not be written (a full disk): summary.json says so, if it can be written.
+    rep.ended_by = std::string("error: ") + e.what();
+    report_speed(sim.step_count() - step_start);
+    rep.warnings = impl_->warnings;
+    try {
+      write_summary(rep);
+    } catch (const Error&) {
+    }
+    throw;
+  }
   if (!sc_.sinks.empty()) {
     nlohmann::json sinks = nlohmann::json::object();
     for (std::size_t k = 0; k < sc_.sinks.size(); ++k) sinks[sc_.sinks[k].name] = impl_->sink_counts[k];

@@ -110,6 +110,34 @@ TEST_F(CliInput, FullStandardStreamsDoNotLoseTheRun) {
   }
 }
 
+// A result file that cannot be written (here trajectories.csv on a full device): an error naming
+// the file and the reason, exit status 2, no internal error; summary.json says how the run ended.
+TEST_F(CliInput, AResultFileThatCannotBeWrittenIsNamed) {
+  if (!fs::exists("/dev/full")) GTEST_SKIP() << "no /dev/full";
+  // Rows every 0.1 ms fail when the file is finished at the end, every 1 us during the steps.
+  for (const char* interval : {"1.0e-4", "1.0e-6"}) {
+    SCOPED_TRACE(interval);
+    const fs::path out = dir_ / "out";
+    fs::remove_all(out);
+    fs::create_directories(out);
+    runtest::write_text(dir_ / "traj.yaml", kTwoBalls + "outputs:\n  trajectories: " + interval + "\n  contacts: 1.0e-4\n");
+    fs::create_symlink("/dev/full", out / "trajectories.csv.partial");
+    const auto r =
+        soydem("run '" + (dir_ / "traj.yaml").string() + "' --threads 1 --quiet --out '" + out.string() + "'");
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find("error: '" + (out / "trajectories.csv").string() + "': cannot write: No space left on device"),
+              std::string::npos)
+        << r.output;
+    EXPECT_EQ(r.output.find("internal error"), std::string::npos) << r.output;
+    // The run stopped there; summary.json says how, and the other file is finished.
+    const auto j = nlohmann::json::parse(runtest::read_text(out / "summary.json"), nullptr, false);
+    ASSERT_TRUE(j.is_object()) << r.output;
+    EXPECT_EQ(j.value("ended_by", "").rfind("error: '" + (out / "trajectories.csv").string() + "': cannot write", 0), 0u)
+        << j.value("ended_by", "");
+    EXPECT_TRUE(fs::exists(out / "contacts.csv"));
+  }
+}
+
 TEST_F(CliInput, ParseErrorsExitWith2AndSaySo) {
   expect_refused("run " + cfg() + " --threads abc", {"--threads", "abc"});
   expect_refused("run " + cfg() + " --checkpoint-every -1", {"--checkpoint-every", "-1", "greater than 0"});
