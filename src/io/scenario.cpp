@@ -6,7 +6,10 @@
 #include "engine/contact_key.hpp"
 
 #include <fmt/core.h>
-#include <yaml-cpp/depthguard.h>
+#if __has_include(<yaml-cpp/depthguard.h>)
+#include <yaml-cpp/depthguard.h>  // YAML::DeepRecursion (yaml-cpp 0.7)
+#define SOYDEM_YAML_DEPTH_GUARD 1
+#endif
 
 #include <algorithm>
 #include <cmath>
@@ -100,8 +103,10 @@ void apply_override(YAML::Node root, const std::string& path, const std::string&
   YAML::Node value_node;
   try {
     value_node = YAML::Load(value);
+#ifdef SOYDEM_YAML_DEPTH_GUARD
   } catch (const YAML::DeepRecursion&) {
     throw fail(path, "the value is nested too deeply (lists and maps inside one another)");
+#endif
   } catch (const YAML::Exception& e) {
     throw fail(path, fmt::format("the value is not valid YAML: {}", e.msg));
   }
@@ -666,12 +671,14 @@ Scenario load_scenario(const std::string& text, const std::string& name,
   YAML::Node root;
   try {
     root = YAML::Load(text);
+#ifdef SOYDEM_YAML_DEPTH_GUARD
   } catch (const YAML::DeepRecursion& e) {
     // yaml-cpp's own message for it is "bad file".
     throw Error(fmt::format("{}:{}: YAML nested too deeply: lists and maps inside one another reach the parser's "
                             "limit here ({} levels of recursion); a scenario needs only a few levels (an unclosed "
                             "'[' or '{{' repeated, or a generated file gone wrong?)",
                             name, e.mark.line + 1, e.depth()));
+#endif
   } catch (const YAML::ParserException& e) {
     throw Error(fmt::format("{}:{}: YAML syntax error: {}", name, e.mark.line + 1, e.msg));
   } catch (const YAML::Exception& e) {
