@@ -568,6 +568,34 @@ TEST_F(CheckpointInputs, MeshChangedSinceTheCheckpointIsRefused) {
       << m;
 }
 
+// A checkpoint of format 1 (four strings, no input files) is still resumed, without the check.
+TEST_F(CheckpointInputs, FormatOneCheckpointIsStillRead) {
+  const std::string v2 = runtest::read_text(dir_ / "out" / "checkpoint.bin");
+  std::uint32_t version = 0;
+  std::memcpy(&version, v2.data() + 8, 4);
+  ASSERT_EQ(version, 2u);
+  // Header: magic, version, config hash, payload length; then length-prefixed strings; checksum.
+  std::size_t pos = 28;
+  std::string payload;
+  for (int k = 0; k < 4; ++k) {  // keep the first four strings
+    std::uint64_t n = 0;
+    std::memcpy(&n, v2.data() + pos, 8);
+    payload += v2.substr(pos, 8 + n);
+    pos += 8 + n;
+  }
+  std::string v1 = v2.substr(0, 28) + payload;
+  const std::uint32_t one = 1;
+  const std::uint64_t length = payload.size();
+  std::memcpy(v1.data() + 8, &one, 4);
+  std::memcpy(v1.data() + 20, &length, 8);
+  const std::uint64_t sum = content_hash(v1);
+  v1.append(reinterpret_cast<const char*>(&sum), 8);
+  runtest::write_text(dir_ / "out" / "checkpoint.bin", v1);
+  EXPECT_TRUE(read_checkpoint((dir_ / "out").string()).input_files.empty());
+  write_floor(-0.001);  // not noticed: format 1 has no hashes
+  EXPECT_EQ(resume_error(), "");
+}
+
 // `soydem run --resume DIR` loads the config stored in the checkpoint: its errors quoted lines of
 // that stored text as if they were lines of the scenario file. They name the checkpoint now.
 TEST_F(CheckpointInputs, StoredConfigErrorsNameTheCheckpoint) {
