@@ -154,7 +154,8 @@ struct Scenario {
   std::vector<NamedBox> regions;      // regions: particles counted there (each box on its own)
   std::vector<TimedFactory> timed_factories;  // factories with a rate
   // Load-time warnings ("file:line: 'factories.0.region': ..."): the config loads, but
-  // probably does not do what was meant. soydem run prints them on standard error.
+  // probably does not do what was meant. soydem run prints them on standard error; the runner
+  // puts them in summary.json "warnings".
   std::vector<std::string> warnings;
   std::vector<InputFile> input_files;         // in the order the loader read them
   // The config as the loader understood it: every key it accepts with its effective value

@@ -1122,7 +1122,7 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
   Simulation& sim = *sc_.sim;
   const bool resumed = impl_->resumed;
   impl_->resumed = false;
-  impl_->warnings.clear();
+  impl_->warnings = sc_.warnings;  // the loader's (printed when it loaded the config), then this session's
   if (!resumed) sim.prepare();
   const OutputSpec& o = sc_.outputs;
   const fs::path dir(out_dir_);

@@ -140,6 +140,10 @@ TEST(RunCli, FactoryRegionThroughAWallIsAWarning) {
   EXPECT_NE(r.output.find("'factories.0.region'"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("factory 'fill'"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("x+ face of box 'box'"), std::string::npos) << r.output;
+  // and in summary.json, with the run's own warnings
+  const auto summary = nlohmann::json::parse(runtest::read_text(dir / "out" / "summary.json"));
+  ASSERT_EQ(summary["warnings"].size(), 1u) << summary.dump(2);
+  EXPECT_NE(summary["warnings"][0].get<std::string>().find("'factories.0.region'"), std::string::npos);
   r = run("{lo: [0.0, -0.02, 0.06], hi: [0.025, 0.02, 0.09]}");  // inside
   ASSERT_EQ(r.status, 0) << r.output;
   EXPECT_EQ(r.output.find("warning"), std::string::npos) << r.output;
