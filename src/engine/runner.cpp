@@ -1313,6 +1313,17 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
     rep.particle_steps_per_s = rep.steps_per_s * static_cast<double>(sim.bodies().size());
     rep.sphere_steps_per_s = rep.steps_per_s * static_cast<double>(sim.spheres().size());
   };
+  // A run that ends with an error: summary.json says how, as far as it can still be written
+  // (the error itself goes on to the caller).
+  auto summarise_error = [&](const std::string& message) {
+    rep.ended_by = "error: " + message;
+    report_speed(sim.step_count() - step_start);
+    rep.warnings = impl_->warnings;
+    try {
+      write_summary(rep);
+    } catch (const std::exception&) {
+    }
+  };
   bool empty_from_start = false;  // warned about at the start
   bool stepping = false;          // past the start checks
   // A blow-up ends the run with summary.json all the same (docs/running.md): ended_by says
@@ -1424,13 +1435,7 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
       close_csv_files();
     } catch (const Error&) {
     }
-    rep.ended_by = std::string("error: ") + e.what();
-    report_speed(sim.step_count() - step_start);
-    rep.warnings = impl_->warnings;
-    try {
-      write_summary(rep);
-    } catch (const Error&) {
-    }
+    summarise_error(e.what());
     throw;
   } catch (const std::bad_alloc&) {
     // The neighbour and contact lists grow with the packing: a bed that fitted at the start may
@@ -1443,10 +1448,12 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
       close_csv_files();
     } catch (const Error&) {
     }
-    throw Error(fmt::format("{}: out of memory while running, at step {} (t = {:.6g} s), with {} particles and {} "
-                            "candidate contact pairs; the output rows written so far are kept. Use fewer particles, "
-                            "or a machine with more memory",
-                            sc_.source, step, t, bodies, candidates));
+    const std::string message = fmt::format(
+        "{}: out of memory while running, at step {} (t = {:.6g} s), with {} particles and {} candidate contact pairs; "
+        "the output rows written so far are kept. Use fewer particles, or a machine with more memory",
+        sc_.source, step, t, bodies, candidates);
+    summarise_error(message);
+    throw Error(message);
   }
   if (tty && !opt_.quiet) print_to_stderr("\n");
   // A final checkpoint (before the CSV files are closed, so it records their positions):
@@ -1458,13 +1465,7 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
     close_csv_files();
   } catch (const Error& e) {
     // The last rows could not be written (a full disk): summary.json says so, if it can be written.
-    rep.ended_by = std::string("error: ") + e.what();
-    report_speed(sim.step_count() - step_start);
-    rep.warnings = impl_->warnings;
-    try {
-      write_summary(rep);
-    } catch (const Error&) {
-    }
+    summarise_error(e.what());
     throw;
   }
   if (!sc_.sinks.empty()) {

@@ -380,7 +380,8 @@ TEST(RunStart, SpeedAboveTheRunawayLimitIsAConfigErrorNotABlowUp) {
 }
 
 // Memory that runs out during a run (the contact lists of a compressed bed) ended the program
-// with std::bad_alloc ("internal error", or a crash): an Error saying what was being done.
+// with std::bad_alloc ("internal error", or a crash): an Error saying what was being done, and
+// summary.json with it as ended_by.
 TEST(RunStart, OutOfMemoryDuringTheRunIsAClearError) {
   const fs::path dir = runtest::temp_dir("run_out_of_memory");
   Scenario sc = load_scenario_text(runtest::pile_scenario(0.01, "  trajectories: 0.001\n"), "pile.yaml");
@@ -397,6 +398,10 @@ TEST(RunStart, OutOfMemoryDuringTheRunIsAClearError) {
     EXPECT_NE(m.find("pile.yaml: out of memory while running, at step 120 (t = "), std::string::npos) << m;
     EXPECT_NE(m.find("with 27 particles"), std::string::npos) << m;
   }
-  // The rows written before are kept, in the finished file.
+  // The rows written before are kept, in the finished file, and summary.json says how it ended.
   EXPECT_GT(runtest::read_text(dir / "trajectories.csv").size(), 100u);
+  ASSERT_TRUE(fs::exists(dir / "summary.json"));
+  const auto j = nlohmann::json::parse(runtest::read_text(dir / "summary.json"));
+  EXPECT_EQ(j["ended_by"].get<std::string>().rfind("error: pile.yaml: out of memory while running, at step 120", 0), 0u)
+      << j.dump(2);
 }
