@@ -48,10 +48,10 @@ std::string yaml_fill_factory(const RigCommon& c, std::size_t count, const Aabb&
 
 double size_sd(const RigParams& p) {
   const double sd = p.get("size-sd");
-  if (!(sd >= 0 && sd <= kMaxSizeSd))
+  if (!(sd >= 0 && sd <= kMaxConfigRelativeSd))
     throw Error(fmt::format("--size-sd: the relative standard deviation of the seed sizes L, W, T must lie in "
                             "[0, {:g}] (0: every seed the mean size), got {:g}",
-                            kMaxSizeSd, sd));
+                            kMaxConfigRelativeSd, sd));
   return sd;
 }
 
