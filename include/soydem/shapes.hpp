@@ -26,7 +26,10 @@ struct SeedSize {
   Vec3 semi_axes() const { return {L / 2, W / 2, T / 2}; }
 };
 
-// Throws Error naming `context` unless L >= W >= T > 0 and all finite.
+// The seed dimensions a model may have: 0.01 mm to 1 m. Far outside, the volumes and moments
+// (up to the fifth power of a length) under- or overflow a double.
+constexpr double kMinSeedDimension = 1e-5, kMaxSeedDimension = 1.0;
+// Throws Error naming `context` unless L >= W >= T > 0, all finite and within the range above.
 void check_seed_size(const SeedSize& size, const std::string& context);
 
 // S = (L W T)^(1/3) / L.

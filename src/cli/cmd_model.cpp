@@ -14,9 +14,7 @@ namespace soydem::cli {
 namespace {
 
 constexpr double kAssumedDensity = 1200;  // kg/m^3, only when neither --density nor --variety
-// The seed dimensions --L, --W, --T may have: 0.01 mm to 1 m. Far outside, the volumes and
-// moments (up to the fifth power of a length) under- or overflow a double.
-constexpr double kMinSeedDimension = 1e-5, kMaxSeedDimension = 1.0;
+// --L, --W, --T: each within kMinSeedDimension .. kMaxSeedDimension (shapes.hpp), named.
 
 double seed_dimension(const std::string& text, const std::string& option) {
   const double v = parse_length_with_unit(text, option);

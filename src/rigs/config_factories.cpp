@@ -73,6 +73,7 @@ void build_factories(const ConfigNode& factories, const std::optional<ConfigNode
       if (t.has("size")) {
         const ConfigNode s = t.at("size");
         mean = {s.length("L"), s.length("W"), s.length("T")};
+        check_seed_size(mean, s.where() + ": '" + s.path() + "'");
       } else {
         variety = find_variety(t.string("variety")).name;
         mean = find_variety(variety).size;

@@ -20,6 +20,11 @@ void check_seed_size(const SeedSize& s, const std::string& context) {
         "{}: a seed size needs L >= W >= T > 0 (got L = {} mm, W = {} mm, T = {} mm)", context,
         s.L * 1e3, s.W * 1e3, s.T * 1e3));
   }
+  // "mass must be > 0 (got inf)" named no size.
+  if (s.T < kMinSeedDimension || s.L > kMaxSeedDimension)
+    throw Error(fmt::format("{}: L, W and T must lie within {:g} mm .. {:g} mm (got L = {:g} mm, W = {:g} mm, T = {:g} mm)",
+                            context, kMinSeedDimension * 1e3, kMaxSeedDimension * 1e3, s.L * 1e3, s.W * 1e3,
+                            s.T * 1e3));
 }
 
 double sphericity(const SeedSize& s) { return std::cbrt(s.L * s.W * s.T) / s.L; }

@@ -123,6 +123,13 @@ std::vector<BrokenCase> cases() {
        "'walls.0.file': STL file '/tmp': is a directory", 11},
       {"stl_is_a_device", replace(b, "type: plane, point: [0, 0, 0], normal: [0, 0, 1]", "type: stl, file: /dev/zero"),
        "'walls.0.file': STL file '/dev/zero': not a regular file", 11},
+      // A model's size of 1e-200 m or 1e300 m said "mass must be > 0 (got inf)", naming no size.
+      {"model_size_tiny", replace(b, "ball: {material: glass, sphere: {radius: 0.01}}",
+                                  "ball: {material: glass, model: yan-13, size: {L: 1e-200, W: 1e-200, T: 1e-200}}"),
+       "'templates.ball.size': L, W and T must lie within 0.01 mm .. 1000 mm", 9},
+      {"model_size_huge", replace(b, "ball: {material: glass, sphere: {radius: 0.01}}",
+                                  "ball: {material: glass, model: yan-13, size: {L: 1e300, W: 1e300, T: 1e300}}"),
+       "'templates.ball.size': L, W and T must lie within 0.01 mm .. 1000 mm", 9},
       {"csv_is_a_directory", replace(b, "ball: {material: glass, sphere: {radius: 0.01}}",
                                      "ball: {material: glass, spheres_csv: /tmp, unit: mm}"),
        "'templates.ball.spheres_csv': '/tmp' is a directory", 9},
