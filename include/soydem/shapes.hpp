@@ -229,9 +229,9 @@ struct SizeDistribution {
   double relative_sd = 0.04;   // **assumed**: sd = 4 % of the mean, per dimension
   double truncation_sd = 2.5;  // each dimension kept within mean +- 2.5 sd
 };
-// The largest relative_sd a config's factories.size_distribution and the rigs' --size-sd take
-// (the sampler itself allows 0.3).
-constexpr double kMaxConfigRelativeSd = 0.2;
+// The largest relative_sd of a size distribution: the sampler's, a config's
+// factories.size_distribution and the rigs' --size-sd.
+constexpr double kMaxRelativeSd = 0.2;
 
 // Portable standard normal (Box-Muller on 53-bit uniforms from mt19937_64), so a seed gives
 // the same sizes with any standard library.

@@ -82,8 +82,8 @@ void build_factories(const ConfigNode& factories, const std::optional<ConfigNode
       dist.mean = mean;
       dist.relative_sd = sd->number("relative_sd", dist.relative_sd);
       dist.truncation_sd = sd->positive("truncation_sd", dist.truncation_sd);
-      if (!(dist.relative_sd >= 0 && dist.relative_sd <= kMaxConfigRelativeSd))
-        sd->at("relative_sd").fail(fmt::format("must lie in [0, {:g}]", kMaxConfigRelativeSd));
+      if (!(dist.relative_sd >= 0 && dist.relative_sd <= kMaxRelativeSd))
+        sd->at("relative_sd").fail(fmt::format("must lie in [0, {:g}]", kMaxRelativeSd));
       const MassConvention conv = parse_mass_convention(t.string("mass_convention", "union"), t.where());
       const double density = sim.materials()[base.material].density;
       const std::string model = t.string("model");

@@ -48,10 +48,10 @@ std::string yaml_fill_factory(const RigCommon& c, std::size_t count, const Aabb&
 
 double size_sd(const RigParams& p) {
   const double sd = p.get("size-sd");
-  if (!(sd >= 0 && sd <= kMaxConfigRelativeSd))
+  if (!(sd >= 0 && sd <= kMaxRelativeSd))
     throw Error(fmt::format("--size-sd: the relative standard deviation of the seed sizes L, W, T must lie in "
                             "[0, {:g}] (0: every seed the mean size), got {:g}",
-                            kMaxConfigRelativeSd, sd));
+                            kMaxRelativeSd, sd));
   return sd;
 }
 

@@ -18,7 +18,7 @@ std::string yaml_header(const RigCommon& c, double duration, double time_step_sa
 std::string yaml_fill_factory(const RigCommon& c, std::size_t count, const Aabb& region, double size_sd);
 
 // The rig's `size-sd` (relative standard deviation of L, W, T), checked against the range the
-// loader accepts for factories.size_distribution.relative_sd (kMaxConfigRelativeSd): Error
+// loader accepts for factories.size_distribution.relative_sd (kMaxRelativeSd): Error
 // naming --size-sd otherwise.
 double size_sd(const RigParams& p);
 // Largest bounding radius a seed of the model can have with sizes up to 2.5 sd above the mean.

@@ -33,8 +33,8 @@ double PortableNormal::operator()(std::mt19937_64& rng) {
 SeedSizeSampler::SeedSizeSampler(const SizeDistribution& d, std::uint64_t seed)
     : dist_(d), rng_(seed) {
   check_seed_size(d.mean, "size distribution mean");
-  if (!std::isfinite(d.relative_sd) || d.relative_sd < 0 || d.relative_sd > 0.3)
-    throw Error(fmt::format("size distribution: relative sd must be in [0, 0.3], got {}",
+  if (!std::isfinite(d.relative_sd) || d.relative_sd < 0 || d.relative_sd > kMaxRelativeSd)
+    throw Error(fmt::format("size distribution: relative sd must be in [0, {:g}], got {}", kMaxRelativeSd,
                             d.relative_sd));
   if (!std::isfinite(d.truncation_sd) || d.truncation_sd < 0.5)
     throw Error(fmt::format("size distribution: truncation must be >= 0.5 sd, got {}",

@@ -115,6 +115,9 @@ TEST(ShapesSizes, InvalidDistributionsAreErrors) {
   EXPECT_THROW(SeedSizeSampler({{5e-3, 6e-3, 4e-3}}, 1), Error);
   EXPECT_THROW(SeedSizeSampler({{7e-3, 6e-3, 4e-3}, -0.1}, 1), Error);
   EXPECT_THROW(SeedSizeSampler({{7e-3, 6e-3, 4e-3}, 0.3, 5}, 1), Error);
+  // The sampler's limit is the config's and the rigs' (it was 0.3 while they refused above 0.2).
+  EXPECT_THROW(SeedSizeSampler({{7e-3, 6e-3, 4e-3}, 0.25, 2.5}, 1), Error);
+  EXPECT_NO_THROW(SeedSizeSampler({{7e-3, 6e-3, 4e-3}, kMaxRelativeSd, 2.5}, 1));
   SeedSizeSampler fixed({{7e-3, 6e-3, 4e-3}, 0.0}, 1);
   EXPECT_EQ(fixed.next().W, 6e-3);
 }
