@@ -836,14 +836,19 @@ Scenario load_scenario(const std::string& text, const std::string& name,
       top.at("particles").fail(fmt::format("{} particles, more than the {} bodies the engine can hold", total,
                                            engine::kMaxBodies));
     const YAML::Node flist = root["factories"];
+    // Factory i's count as far as it reads as a positive number (0 otherwise: the factory reader
+    // reports what is wrong with it), capped where no machine could hold the bodies anyway.
+    auto factory_count = [&](std::size_t i) -> std::uint64_t {
+      const YAML::Node c = flist[i].IsMap() ? flist[i]["count"] : YAML::Node();
+      if (!c.IsDefined() || !c.IsScalar()) return 0;
+      char* end = nullptr;
+      const double v = std::strtod(c.Scalar().c_str(), &end);
+      if (end == c.Scalar().c_str() || !(v > 0) || !std::isfinite(v)) return 0;
+      return static_cast<std::uint64_t>(std::min(v, 1e12));
+    };
     if (flist.IsSequence())
       for (std::size_t i = 0; i < flist.size(); ++i) {
-        const YAML::Node c = flist[i].IsMap() ? flist[i]["count"] : YAML::Node();
-        if (!c.IsDefined() || !c.IsScalar()) continue;  // the factory reader reports it
-        char* end = nullptr;
-        const double v = std::strtod(c.Scalar().c_str(), &end);
-        if (end == c.Scalar().c_str() || !(v > 0) || !std::isfinite(v)) continue;
-        total += static_cast<std::uint64_t>(std::min(v, 1e12));
+        total += factory_count(i);
         if (total > engine::kMaxBodies)
           top.at("factories").items()[i].at("count").fail(fmt::format(
               "with this factory the scenario has {} bodies (listed particles and factory counts so far), more "
@@ -881,11 +886,8 @@ Scenario load_scenario(const std::string& text, const std::string& name,
       }
       if (flist.IsSequence())
         for (std::size_t i = 0; i < flist.size(); ++i) {
-          const YAML::Node c = flist[i].IsMap() ? flist[i]["count"] : YAML::Node();
-          if (!c.IsDefined() || !c.IsScalar()) continue;
-          const double v = std::strtod(c.Scalar().c_str(), nullptr);
-          if (!(v > 0) || !std::isfinite(v)) continue;
-          const auto n = static_cast<std::uint64_t>(std::min(v, 1e12));
+          const std::uint64_t n = factory_count(i);
+          if (n == 0) continue;
           bodies += n;
           spheres += n * spheres_of(flist[i]["template"]);
           if (estimated_memory(bodies, spheres) > static_cast<double>(available))
