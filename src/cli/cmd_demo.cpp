@@ -8,6 +8,7 @@
 
 #include <fmt/core.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <random>
 
@@ -15,8 +16,14 @@ namespace soydem::cli {
 namespace {
 
 // J-17 Yan-13B seeds on a loose lattice above the floor of the piling box (220 x 48 mm),
-// random orientations, settling under gravity.
+// random orientations, settling under gravity. The box is 200 mm high, or higher when the
+// lattice needs it (its 88 seeds a layer fill 200 mm at 21 layers, 1848 seeds: from 1849 on the
+// top layers were placed above the lid, outside the box).
 std::string demo_scenario(int particles, double duration, std::uint64_t seed, const std::string& out) {
+  const double pitch = 0.0095;
+  const int nx = 22, ny = 4;
+  const int layers = (particles + nx * ny - 1) / (nx * ny);
+  const double height = std::max(0.200, 0.006 + pitch * (layers - 1) + pitch);
   std::string y = fmt::format(R"(# soydem demo: {} J-17 soybean seeds (Yan-13B model) settling in a 220 x 48 mm box.
 simulation:
   duration: {}
@@ -28,18 +35,16 @@ presets: [J-17]
 templates:
   seed: {{model: yan-13, variety: J-17, material: soybean}}
 walls:
-  - {{name: box, type: box, lo: [-0.110, -0.024, 0.0], hi: [0.110, 0.024, 0.200], material: organic-glass}}
+  - {{name: box, type: box, lo: [-0.110, -0.024, 0.0], hi: [0.110, 0.024, {:.3f}], material: organic-glass}}
 outputs:
   directory: {}
   vtk: {}
   snapshots: [{}]
 particles:
 )",
-                              particles, duration, seed, out, duration / 20, duration);
+                              particles, duration, seed, height, out, duration / 20, duration);
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  const double pitch = 0.0095;
-  const int nx = 22, ny = 4;
   for (int i = 0; i < particles; ++i) {
     const int ix = i % nx, iy = (i / nx) % ny, iz = i / (nx * ny);
     const double x = -0.100 + pitch * ix, yy = -0.0143 + pitch * iy, z = 0.006 + pitch * iz;

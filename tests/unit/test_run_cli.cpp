@@ -248,4 +248,34 @@ particles:
   EXPECT_TRUE(fs::exists(dir / "b/last_good_state.vtu"));
 }
 
+// soydem demo takes up to 2000 seeds on a lattice of 88 a layer: from 1849 seeds on its top
+// layers lay above the 200 mm box's lid, outside the box, and would have stayed on the lid.
+TEST(RunCli, DemoPlacesEverySeedInsideItsBox) {
+  const fs::path dir = runtest::temp_dir("cli_demo_box");
+  const auto r = runtest::run_command(
+      fmt::format("'{}' demo --quiet --particles 2000 --duration 0.0001 --out '{}'", kBin, (dir / "out").string()),
+      dir / "log.txt");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const Scenario sc = load_scenario_file((dir / "out/scenario.yaml").string());
+  const Simulation& sim = *sc.sim;
+  ASSERT_EQ(sim.bodies().size(), 2000u);
+  const auto& hi = sc.resolved["walls"][0]["hi"];
+  const auto& lo = sc.resolved["walls"][0]["lo"];
+  for (std::size_t i = 0; i < sim.bodies().size(); ++i) {
+    const Vec3& p = sim.bodies().position[i];
+    const double r_b = sim.templates()[sim.bodies().template_index[i]].bounding_radius;
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_GT(p[k] - r_b, lo[k].get<double>()) << "body " << i;
+      EXPECT_LT(p[k] + r_b, hi[k].get<double>()) << "body " << i;
+    }
+  }
+  // The default demo keeps its 200 mm box.
+  const auto d = runtest::run_command(
+      fmt::format("'{}' demo --quiet --particles 400 --duration 0.0001 --out '{}'", kBin, (dir / "d").string()),
+      dir / "log2.txt");
+  ASSERT_EQ(d.status, 0) << d.output;
+  EXPECT_DOUBLE_EQ(load_scenario_file((dir / "d/scenario.yaml").string()).resolved["walls"][0]["hi"][2].get<double>(),
+                   0.2);
+}
+
 }  // namespace
