@@ -337,6 +337,13 @@ void require_regular_file(const ConfigNode& n, const std::string& path, const ch
   if (!why.empty()) n.fail(fmt::format("'{}' {}: not a {} file", path, why, what));
 }
 
+// "FILE:LINE: 'dotted.key'" of `key` in `n` (its own line, or its --set), for messages made by
+// readers that take a `where` text; the map's own place when the key is absent.
+std::string key_where(const ConfigNode& n, const std::string& key) {
+  return fmt::format("{}: '{}'", n.has(key) ? n.at(key).where() : n.where(),
+                     n.path().empty() ? key : n.path() + "." + key);
+}
+
 // Reads the path at `key` relative to the config file and records it as an absolute path.
 std::string read_path(const ConfigNode& n, const std::string& key) {
   const std::string p = resolve_path(n, n.string(key));
@@ -390,7 +397,7 @@ void build_wall_shapes(const ConfigNode& w, WallGroup& g, Scenario& sc) {
   } else if (type == "stl") {
     keys({"file", "unit", "scale", "rotate_axis", "rotate_deg", "euler_deg", "translate"});
     StlReadOptions o;
-    o.unit = length_unit_factor(w.string("unit", "m"), w.where() + ": '" + w.path() + ".unit'");
+    o.unit = length_unit_factor(w.string("unit", "m"), key_where(w, "unit"));
     o.transform.scale = w.positive("scale", 1.0);
     if (w.has("rotate_axis") || w.has("rotate_deg"))
       o.transform.rotation = MeshTransform::rotation_axis_angle_deg(w.vec3("rotate_axis"), w.number("rotate_deg"));
@@ -441,13 +448,13 @@ struct TemplateInfo {
 
 BodyTemplate read_template(const std::string& name, const ConfigNode& t, Scenario& sc, bool& found) {
   MaterialTable& mats = sc.sim->materials();
-  const int material = mats.require(t.string("material"), t.where() + ": '" + t.path() + ".material'");
+  const int material = mats.require(t.string("material"), key_where(t, "material"));
   const double density = mats[material].density;
   // Only clump and model templates have a mass convention (read there, so that the resolved
   // config of a sphere template does not get the key).
   auto mass_convention = [&]() {
     return parse_mass_convention(t.string("mass_convention", "union"),
-                                 t.where() + ": '" + t.path() + ".mass_convention'");
+                                 key_where(t, "mass_convention"));
   };
   found = true;
   if (t.has("sphere")) {
@@ -478,7 +485,7 @@ BodyTemplate read_template(const std::string& name, const ConfigNode& t, Scenari
     } else {
       t.fail("a model template needs 'variety' (for its size) or 'size: {L, W, T}'");
     }
-    check_seed_size(size, t.where() + ": '" + t.path() + ".size'");
+    check_seed_size(size, key_where(t, "size"));
     const ParticleModel m = build_model(t.string("model"), size, variety);
     BodyTemplate bt = make_body_template(m, density, material, mass_convention());
     bt.name = name;
@@ -490,7 +497,7 @@ BodyTemplate read_template(const std::string& name, const ConfigNode& t, Scenari
     // same table: so does the config (a default of metres read a table in mm as 1000x too big).
     if (t.has("spheres_csv") && !t.has("unit"))
       t.at("spheres_csv").fail("a sphere table needs its unit: add 'unit: mm' (or m, cm) to the template");
-    const LengthUnit unit = parse_length_unit(t.string("unit", "m"), t.where() + ": '" + t.path() + ".unit'");
+    const LengthUnit unit = parse_length_unit(t.string("unit", "m"), key_where(t, "unit"));
     std::vector<SubSphere> spheres;
     std::string source = t.where();
     if (t.has("spheres_csv")) {
@@ -810,7 +817,7 @@ Scenario load_scenario(const std::string& text, const std::string& name,
     for (const auto& node : w->items()) {
       WallGroup g;
       g.name = node.string("name", fmt::format("wall{}", i++));
-      g.material = sim.materials().require(node.string("material"), node.where() + ": '" + node.path() + ".material'");
+      g.material = sim.materials().require(node.string("material"), key_where(node, "material"));
       g.initial_pose = read_optional_pose(node);
       if (node.has("motion")) g.motion = read_motion(node.at("motion"));
       else node.record("motion", "stationary");
@@ -1000,7 +1007,10 @@ Scenario load_scenario(const std::string& text, const std::string& name,
   try {
     sim.prepare();
   } catch (const Error& e) {
-    throw Error(fmt::format("{}: {}", name, e.what()));
+    // A user step above the stable limit is the time_step's error (it named the file only).
+    const std::string msg = e.what();
+    if (settings.time_step > 0 && msg.rfind("time step ", 0) == 0) simn.at("time_step").fail(msg);
+    throw Error(fmt::format("{}: {}", name, msg));
   }
   // The number of steps, now that the time step is known: a duration shorter than one step did
   // nothing and exited 0; a step so small that the run cannot end in any wall time (1e-300 s,

@@ -64,8 +64,14 @@ std::vector<BrokenCase> cases() {
       {"gravity_two_numbers", replace(b, "gravity: [0, 0, -9.81]", "gravity: [0, -9.81]"),
        "three numbers", 3},
       {"gravity_text", replace(b, "gravity: [0, 0, -9.81]", "gravity: down"), "three numbers", 3},
+      // Named at the time step (it was "broken.yaml: time step ...", no key and no line).
       {"time_step_too_large", replace(b, "  duration: 0.001", "  duration: 0.001\n  time_step: 1.0e-3"),
-       "time step 0.001 s is too large", 0},
+       "'simulation.time_step': time step 0.001 s is too large", 3},
+      {"linear_time_step_too_large",
+       replace(replace(b, "  duration: 0.001", "  duration: 0.001\n  time_step: 1.0e-2"), "friction: 0.3}",
+               "friction: 0.3, normal_stiffness: 1000}") +
+           "contact: {law: linear}\n",
+       "'simulation.time_step': time step 0.01 s is too large", 3},
       {"threads_fraction", replace(b, "  duration: 0.001", "  duration: 0.001\n  threads: 1.5"),
        "whole number", 3},
       {"threads_huge", replace(b, "  duration: 0.001", "  duration: 0.001\n  threads: 100000"),
@@ -207,6 +213,11 @@ std::vector<BrokenCase> cases() {
        replace(replace(b, "poisson_ratio: 0.2}", "poisson_ratio: 0.2}\n  steel: {density: 7850, youngs_modulus: 2e11, poisson_ratio: 0.3}"),
                "normal: [0, 0, 1], material: glass}", "normal: [0, 0, 1], material: steel}"),
        "no interaction coefficients for the material pair glass - steel (template 'ball' meets wall 'floor')", 10},
+      // A key read through a `where` text was placed at its map's line (9), not its own.
+      {"template_unit_on_its_own_line",
+       replace(b, "  ball: {material: glass, sphere: {radius: 0.01}}",
+               "  ball:\n    material: glass\n    unit: inch\n    spheres: [[0, 0, 0, 0.01]]"),
+       "'templates.ball.unit': unknown length unit 'inch'", 11},
       {"csv_without_unit", replace(b, "ball: {material: glass, sphere: {radius: 0.01}}",
                                    "ball: {material: glass, spheres_csv: clump.csv}"),
        "'templates.ball.spheres_csv': a sphere table needs its unit", 9},
@@ -367,6 +378,16 @@ TEST(BrokenConfig, ABadOverrideIsNamedAsTheOverride) {
   const std::string inside = message_of({{"walls.0", "{name: floor, type: plane, normal: [0, 0, 0], material: glass}"}});
   EXPECT_NE(inside.find("--set walls.0="), std::string::npos) << inside;
   EXPECT_NE(inside.find("'walls.0.normal': the normal must not be zero"), std::string::npos) << inside;
+  // Keys whose readers take a `where` text (materials, units): named as the override too (they
+  // said "base.yaml:9" and "base.yaml:11", the lines of their template and wall).
+  const std::string material = message_of({{"templates.ball.material", "wood"}});
+  EXPECT_NE(material.find("base.yaml, --set templates.ball.material=wood: 'templates.ball.material': unknown material"),
+            std::string::npos)
+      << material;
+  const std::string wall_material = message_of({{"walls.0.material", "wood"}});
+  EXPECT_NE(wall_material.find("base.yaml, --set walls.0.material=wood: 'walls.0.material': unknown material"),
+            std::string::npos)
+      << wall_material;
   const std::string unknown = message_of({{"simulation.durtion", "1"}});
   EXPECT_NE(unknown.find("--set simulation.durtion=1: 'simulation.durtion': unknown key"), std::string::npos) << unknown;
   // The bad one of two overrides; a value from the file next to an override keeps its line.
