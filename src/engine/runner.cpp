@@ -1515,9 +1515,13 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
     }
     rep.results["walls"] = walls;
   }
-  // Always end the series on the final state; an interrupted run does not, so that its
-  // resumed continuation writes the same frames as an uninterrupted run.
-  if (o.vtk_interval > 0 && rep.signal == 0) write_vtk_frame();
+  // Always end the series on the final state, once: when the last interval's frame is of this
+  // very step (a duration that is a multiple of the interval) it is that state already, and a
+  // second frame of the same time was written. An interrupted run does not, so that its resumed
+  // continuation writes the same frames as an uninterrupted run.
+  const bool final_frame_written =
+      impl_->pvd && !impl_->pvd->entries().empty() && impl_->pvd->entries().back().time == sim.time();
+  if (o.vtk_interval > 0 && rep.signal == 0 && !final_frame_written) write_vtk_frame();
   report_speed(sim.step_count() - step_start);
   rep.warnings = impl_->warnings;
   return rep;

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -56,7 +57,8 @@ outputs: {vtk: 0.01, trajectories: 0.005, contacts: 0.005}
   const std::string out =
       shell_output(std::string(SOYDEM_BINARY) + " run " + cfg.string() + " --quiet --out " + (d / "out").string(), &status);
   ASSERT_EQ(status, 0) << out;
-  // The series: three frames (t = 0, 0.01, 0.02) plus the final one, particles and walls each.
+  // The series: three frames (t = 0, 0.01, 0.02; the last is the final state), particles and
+  // walls each.
   const nlohmann::json pvd = read_vtk(d / "out" / "series.pvd");
   ASSERT_TRUE(pvd.contains("datasets")) << pvd.dump();
   EXPECT_GE(pvd["datasets"].size(), 6u);
@@ -79,4 +81,44 @@ outputs: {vtk: 0.01, trajectories: 0.005, contacts: 0.005}
   EXPECT_EQ(s["config"]["presets"][0], "J-17");
   // The seeds have fallen onto the floor: both touch it at the end.
   EXPECT_TRUE(fs::exists(d / "out" / "contacts.csv"));
+}
+
+// The series ends on the final state once. A duration that is a multiple of outputs.vtk (the
+// hopper example's 0.6 s at 0.01 s) gave two frames of the last step (particles_00060.vtu and
+// particles_00061.vtu, both at t = 0.600001 s), two datasets of one part at one time in the .pvd.
+TEST(RunOutputs, TheSeriesEndsOnTheFinalStateOnce) {
+  const fs::path d = fresh_dir("soydem_run_final_frame");
+  auto frames = [&](const std::string& duration, const std::string& out) {
+    const fs::path cfg = d / (out + ".yaml");
+    std::ofstream(cfg) << "simulation: {duration: " << duration << R"(, gravity: [0, 0, -9.81]}
+presets: [J-17]
+templates:
+  ball: {material: soybean, sphere: {radius: 3 mm}}
+walls:
+  - {name: floor, type: plane, point: [0, 0, 0], normal: [0, 0, 1], material: galvanized-steel}
+particles:
+  - {template: ball, position: [0, 0, 0.01]}
+outputs: {vtk: 0.01}
+)";
+    int status = 0;
+    const std::string log =
+        shell_output(std::string(SOYDEM_BINARY) + " run " + cfg.string() + " --quiet --out " + (d / out).string(), &status);
+    EXPECT_EQ(status, 0) << log;
+    std::ifstream sj(d / out / "summary.json");
+    const double end = nlohmann::json::parse(sj)["simulated_time_s"].get<double>();
+    const nlohmann::json pvd = read_vtk(d / out / "series.pvd");
+    std::vector<double> times;
+    std::set<std::pair<double, int>> seen;
+    for (const auto& ds : pvd["datasets"]) {
+      EXPECT_TRUE(seen.insert({ds["timestep"].get<double>(), ds["part"].get<int>()}).second)
+          << out << ": two datasets of part " << ds["part"] << " at t = " << ds["timestep"];
+      if (ds["part"].get<int>() == 0) times.push_back(ds["timestep"].get<double>());
+    }
+    EXPECT_FALSE(times.empty());
+    if (!times.empty()) EXPECT_NEAR(times.back(), end, 1e-12) << out << ": the series does not end on the final state";
+    return times.size();
+  };
+  EXPECT_EQ(frames("0.02", "multiple"), 3u);      // t = 0, 0.01, 0.02 (the final state)
+  EXPECT_EQ(frames("0.025", "not_multiple"), 4u);  // t = 0, 0.01, 0.02 and the final 0.025
+  EXPECT_FALSE(fs::exists(d / "multiple" / "particles_00003.vtu"));
 }
