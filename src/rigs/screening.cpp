@@ -83,8 +83,9 @@ std::string screening_config(const RigCommon& c, const RigParams& p) {
   const double total = p.get("settle-time") + p.get("run-time");
   const Vec3 plug_v = q * Vec3(0, 0, p.get("plug-speed"));
   std::string s = "# soydem self-flow screening rig (docs/rig-screening.md); lengths in m.\n";
-  s += fmt::format("# variety {}, model {}, incline {} deg, aperture {} mm\n", find_variety(c.variety).name,
-                   model_label(canonical_model_name(c.model)), num(theta), num(D * 1e3));
+  // {:g} in the comment: the shortest round trip of D * 1e3 said "aperture 8.200000000000001 mm" (Z-39).
+  s += fmt::format("# variety {}, model {}, incline {:g} deg, aperture {:g} mm\n", find_variety(c.variety).name,
+                   model_label(canonical_model_name(c.model)), theta, D * 1e3);
   s += detail::yaml_header(c, total);
   s += "walls:\n";
   if (Hw > Hb)

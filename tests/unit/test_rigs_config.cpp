@@ -59,6 +59,10 @@ TEST(RigsConfig, PilingAndDeckExportsLoad) {
   }
   Scenario deck = load_scenario_text(deck_contact_config(c, deck_contact_params("Z-39", true), 0), "deck");
   EXPECT_EQ(deck.sim->bodies().size(), 1u);
+  // The header comment gives the sizes as a user writes them ("aperture 8.200000000000001 mm").
+  const std::string screen = screening_config(c, screening_params("Z-39", true));
+  EXPECT_NE(screen.find("# variety Z-39, model Yan-9B, incline 15 deg, aperture 8.2 mm\n"), std::string::npos)
+      << screen.substr(0, 300);
 }
 
 TEST(RigsConfig, VarietyDefaultsAndUnits) {
