@@ -23,6 +23,14 @@ class Error : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// Memory ran out while loading or running a scenario (std::bad_alloc, turned into a message
+// saying what was being done). An Error like any other for the CLI (exit status 2); a caller
+// that goes on after a failed run (a sweep's next point) stops at this one.
+class OutOfMemoryError : public Error {
+ public:
+  using Error::Error;
+};
+
 // Axis-aligned bounding box.
 struct Aabb {
   Vec3 lo{Vec3::Constant(1e300)};

@@ -1453,7 +1453,7 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
         "the output rows written so far are kept. Use fewer particles, or a machine with more memory",
         sc_.source, step, t, bodies, candidates);
     summarise_error(message);
-    throw Error(message);
+    throw OutOfMemoryError(message);
   }
   if (tty && !opt_.quiet) print_to_stderr("\n");
   // A final checkpoint (before the CSV files are closed, so it records their positions):

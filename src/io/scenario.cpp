@@ -1069,12 +1069,11 @@ Scenario load_scenario_text(const std::string& text, const std::string& name,
   } catch (const std::bad_alloc&) {
     // What the estimate before the bodies did not foresee (a huge YAML file, sampled templates).
     const std::uint64_t available = memory_available();
-    throw Error(fmt::format("{}: out of memory while loading the scenario (reading it and building its templates, "
-                            "walls and particles){}",
-                            name,
-                            available > 0 ? fmt::format("; {:.1f} GB {}", static_cast<double>(available) / 1e9,
-                                                        memory_limit_source())
-                                          : std::string()));
+    throw OutOfMemoryError(fmt::format(
+        "{}: out of memory while loading the scenario (reading it and building its templates, walls and particles){}",
+        name,
+        available > 0 ? fmt::format("; {:.1f} GB {}", static_cast<double>(available) / 1e9, memory_limit_source())
+                      : std::string()));
   }
 }
 

@@ -381,7 +381,8 @@ TEST(RunStart, SpeedAboveTheRunawayLimitIsAConfigErrorNotABlowUp) {
 
 // Memory that runs out during a run (the contact lists of a compressed bed) ended the program
 // with std::bad_alloc ("internal error", or a crash): an Error saying what was being done, and
-// summary.json with it as ended_by.
+// summary.json with it as ended_by. Its own type (OutOfMemoryError), so that a sweep stops at
+// it rather than going on to a point that would run out too.
 TEST(RunStart, OutOfMemoryDuringTheRunIsAClearError) {
   const fs::path dir = runtest::temp_dir("run_out_of_memory");
   Scenario sc = load_scenario_text(runtest::pile_scenario(0.01, "  trajectories: 0.001\n"), "pile.yaml");
@@ -391,12 +392,12 @@ TEST(RunStart, OutOfMemoryDuringTheRunIsAClearError) {
       if (s.step_count() == 120) throw std::bad_alloc();
     });
     FAIL() << "no error";
-  } catch (const BlowUpError& e) {
-    FAIL() << e.what();
-  } catch (const Error& e) {
+  } catch (const OutOfMemoryError& e) {
     const std::string m = e.what();
     EXPECT_NE(m.find("pile.yaml: out of memory while running, at step 120 (t = "), std::string::npos) << m;
     EXPECT_NE(m.find("with 27 particles"), std::string::npos) << m;
+  } catch (const Error& e) {
+    FAIL() << "not an OutOfMemoryError: " << e.what();
   }
   // The rows written before are kept, in the finished file, and summary.json says how it ended.
   EXPECT_GT(runtest::read_text(dir / "trajectories.csv").size(), 100u);
@@ -404,4 +405,22 @@ TEST(RunStart, OutOfMemoryDuringTheRunIsAClearError) {
   const auto j = nlohmann::json::parse(runtest::read_text(dir / "summary.json"));
   EXPECT_EQ(j["ended_by"].get<std::string>().rfind("error: pile.yaml: out of memory while running, at step 120", 0), 0u)
       << j.dump(2);
+}
+
+// The same for memory that runs out while the scenario is built.
+TEST(RunStart, OutOfMemoryWhileLoadingIsAnOutOfMemoryError) {
+  register_wall_type("soydem_test_greedy", [](const ConfigNode&, WallGroup&, Scenario&) { throw std::bad_alloc(); });
+  std::string text = runtest::pile_scenario(0.01);
+  const std::size_t at = text.find("walls:\n");
+  ASSERT_NE(at, std::string::npos) << text;
+  text.insert(at + 7, "  - {name: greedy, type: soydem_test_greedy, material: grain}\n");
+  try {
+    load_scenario_text(text, "greedy.yaml");
+    FAIL() << "no error";
+  } catch (const OutOfMemoryError& e) {
+    EXPECT_NE(std::string(e.what()).find("greedy.yaml: out of memory while loading the scenario"), std::string::npos)
+        << e.what();
+  } catch (const Error& e) {
+    FAIL() << "not an OutOfMemoryError: " << e.what();
+  }
 }
