@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <optional>
 #include <string>
@@ -47,6 +48,9 @@ class RigParams {
 
 // Parses a value with an optional unit for a parameter of unit `unit`; `what` names it in errors.
 double parse_param_value(const std::string& text, const std::string& unit, const std::string& what);
+// A value of a parameter of unit `unit` as the options take it: lengths in mm ("7.4 mm"),
+// anything else as it is ("9", "1000").
+std::string format_param_value(double value, const std::string& unit);
 
 // What every rig run shares.
 struct RigCommon {
@@ -180,27 +184,41 @@ class CollisionCounter {
 
 struct SweepPoint {
   double value = 0;
-  double result = 0;
-  nlohmann::json details;
+  double result = 0;       // the rig's metric; meaningless when failed()
+  nlohmann::json details;  // the rig's JSON result (null when failed())
+  std::string error;       // why the point's run failed (its soydem::Error); empty: it ran
+  bool failed() const { return !error.empty(); }
 };
 
 struct SweepResult {
   std::string rig, param, unit, metric;
-  std::vector<SweepPoint> points;
+  std::vector<SweepPoint> points;  // every value, failed ones included, in the order given
   double tolerance = 0;
   std::optional<double> stable_from;  // first value from which every result is within
-                                      // tolerance of the last one
+                                      // tolerance of the last one (over the points that ran)
+  std::size_t failed() const;         // how many points failed
   nlohmann::json to_json() const;
 };
+
+// One point's run: the rig run with `params`, giving the point's result and details (run_sweep
+// sets its value). Throws Error when the run fails.
+using SweepPointRun = std::function<SweepPoint(const RigCommon& common, const RigParams& params)>;
 
 // Index of the first point from which every result lies within `tolerance` of the last.
 std::size_t stable_from_index(const std::vector<double>& results, double tolerance);
 
 // Runs the rig once per value ("incline", "aperture", "box-length", "box-width",
 // "particles" or any rig parameter name). `rig` is "screening" or "piling".
+// Throws Error before any run for a bad argument (an unknown rig or parameter, no values, a
+// bad tolerance) or a value the rig's config refuses. A point whose run throws Error is kept
+// as failed (SweepPoint::error) and the sweep goes on; out of memory (OutOfMemoryError,
+// std::bad_alloc) stops it. `run_point` replaces the rig run (tests); empty: the rig.
 SweepResult run_sweep(const std::string& rig, const RigCommon& c, const RigParams& base, const std::string& param,
-                      const std::vector<double>& values, double tolerance);
+                      const std::vector<double>& values, double tolerance, const SweepPointRun& run_point = {});
+// Columns: the value, the metric, and `error` (empty for a point that ran; a failed point's
+// metric cell is empty).
 void write_sweep_csv(const SweepResult& r, const std::string& path);
+// The points that ran as a curve; failed values as red crosses on the x axis.
 void write_sweep_plot(const SweepResult& r, const std::string& path);
 
 }  // namespace soydem::rigs

@@ -35,7 +35,7 @@ std::vector<double> parse_values(const std::string& list, const std::string& uni
     v.push_back(rigs::parse_param_value(has_unit ? it : it + suffix, unit, "--values"));
   }
   // "Stable from" reads the results in the order given: the values must run one way, each once.
-  auto shown = [&](double x) { return unit == "m" ? fmt::format("{:g} mm", x * 1e3) : fmt::format("{:g}", x); };
+  auto shown = [&](double x) { return rigs::format_param_value(x, unit); };
   for (std::size_t i = 1; i < v.size(); ++i)
     if (std::find(v.begin(), v.begin() + i, v[i]) != v.begin() + i)
       throw Error(fmt::format("--values '{}': {} is given twice; give each value once", list, shown(v[i])));
@@ -45,6 +45,34 @@ std::vector<double> parse_values(const std::string& list, const std::string& uni
                               "because 'stable from' reads the results in the order given; {} after {} breaks it",
                               list, shown(v[i]), shown(v[i - 1])));
   return v;
+}
+
+void print_table(const rigs::SweepResult& r, const std::string& base) {
+  const double shown = r.unit == "m" ? 1e3 : 1.0;
+  const std::string u = r.unit == "m" ? "mm" : (r.unit == "1" ? "" : r.unit);
+  fmt::print("{} sweep over {} ({}):\n", r.rig, r.param, r.metric);
+  fmt::print("  {:>12}  {:>14}\n", r.param + (u.empty() ? "" : " [" + u + "]"), r.metric);
+  for (const auto& pt : r.points) {
+    if (pt.failed()) fmt::print("  {:12.4g}  {:>14}\n", pt.value * shown, "failed");
+    else fmt::print("  {:12.4g}  {:14.3f}\n", pt.value * shown, pt.result);
+  }
+  if (r.stable_from)
+    fmt::print("  stable from {:g}{} (all later results within {:g} of the last{})\n", *r.stable_from * shown,
+               u.empty() ? "" : " " + u, r.tolerance, r.failed() > 0 ? " that ran" : "");
+  fmt::print("  wrote {}.csv, {}.png, {}.json\n", base, base, base);
+}
+
+// The sweep's error when points failed (after every point has run): each failed value and its error.
+std::string failure_message(const rigs::SweepResult& r, const std::string& out_dir, const std::string& base) {
+  std::string m = fmt::format("sweep {} over {}: ", r.rig, r.param);
+  if (r.failed() == r.points.size())
+    m += fmt::format("every point failed ({} of {}), so there is no result", r.failed(), r.points.size());
+  else
+    m += fmt::format("{} of {} points failed; the others' results are in {}.csv", r.failed(), r.points.size(), base);
+  m += fmt::format(" (each point's run is in {}/{}_NN)", out_dir, r.param);
+  for (const auto& pt : r.points)
+    if (pt.failed()) m += fmt::format("\n  {} = {}: {}", r.param, rigs::format_param_value(pt.value, r.unit), pt.error);
+  return m;
 }
 
 CommandRegistrar reg("43-sweep", [](CLI::App& app) {
@@ -95,19 +123,9 @@ CommandRegistrar reg("43-sweep", [](CLI::App& app) {
     rigs::write_sweep_csv(r, base + ".csv");
     rigs::write_sweep_plot(r, base + ".png");
     io::write_file_atomically(base + ".json", r.to_json().dump(2) + "\n");
-    if (a->json) {
-      fmt::print("{}\n", r.to_json().dump(2));
-      return;
-    }
-    const double shown = unit == "m" ? 1e3 : 1.0;
-    const std::string u = unit == "m" ? "mm" : (unit == "1" ? "" : unit);
-    fmt::print("{} sweep over {} ({}):\n", *rig, *param, r.metric);
-    fmt::print("  {:>12}  {:>14}\n", *param + (u.empty() ? "" : " [" + u + "]"), r.metric);
-    for (const auto& pt : r.points) fmt::print("  {:12.4g}  {:14.3f}\n", pt.value * shown, pt.result);
-    if (r.stable_from)
-      fmt::print("  stable from {:g}{} (all later results within {:g} of the last)\n", *r.stable_from * shown,
-                 u.empty() ? "" : " " + u, tol);
-    fmt::print("  wrote {}.csv, {}.png, {}.json\n", base, base, base);
+    if (a->json) fmt::print("{}\n", r.to_json().dump(2));
+    else print_table(r, base);
+    if (r.failed() > 0) throw Error(failure_message(r, c.out_dir, base));
   });
 });
 

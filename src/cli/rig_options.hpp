@@ -59,7 +59,7 @@ inline void add_rig_param_options(CLI::App* cmd, RigCliArgs& a, const rigs::RigP
     cmd->add_option_function<std::string>(
         "--" + p.name, [&a, name = p.name](const std::string& v) { a.values[name] = v; },
         fmt::format("{}{}{}; default {}{}", p.help, unit, p.assumed ? " (assumed)" : "",
-                    p.unit == "m" ? fmt::format("{:g} mm", p.value * 1e3) : fmt::format("{:g}", p.value),
+                    rigs::format_param_value(p.value, p.unit),
                     p.name == "incline" || p.name == "aperture" ? " for J-17 (variety default)" : ""));
   }
 }

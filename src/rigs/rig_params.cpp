@@ -57,6 +57,10 @@ double parse_param_value(const std::string& text, const std::string& unit, const
   return v;
 }
 
+std::string format_param_value(double value, const std::string& unit) {
+  return unit == "m" ? fmt::format("{:g} mm", value * 1e3) : fmt::format("{:g}", value);
+}
+
 void RigParams::add(RigParam p) {
   if (has(p.name)) throw Error(fmt::format("rig parameter '{}' defined twice", p.name));
   params_.push_back(std::move(p));

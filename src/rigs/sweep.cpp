@@ -23,6 +23,11 @@ std::size_t stable_from_index(const std::vector<double>& results, double toleran
   return first;
 }
 
+std::size_t SweepResult::failed() const {
+  return static_cast<std::size_t>(
+      std::count_if(points.begin(), points.end(), [](const SweepPoint& p) { return p.failed(); }));
+}
+
 nlohmann::json SweepResult::to_json() const {
   nlohmann::json j;
   j["rig"] = rig;
@@ -31,14 +36,40 @@ nlohmann::json SweepResult::to_json() const {
   j["metric"] = metric;
   j["tolerance"] = tolerance;
   j["stable_from"] = stable_from ? nlohmann::json(*stable_from) : nlohmann::json(nullptr);
+  j["failed"] = failed();
   nlohmann::json pts = nlohmann::json::array();
-  for (const auto& p : points) pts.push_back({{"value", p.value}, {"result", p.result}, {"details", p.details}});
+  for (const auto& p : points)
+    pts.push_back({{"value", p.value},
+                   {"result", p.failed() ? nlohmann::json(nullptr) : nlohmann::json(p.result)},
+                   {"details", p.details},
+                   {"error", p.failed() ? nlohmann::json(p.error) : nlohmann::json(nullptr)}});
   j["points"] = pts;
   return j;
 }
 
+namespace {
+
+// The rig's own run of one point; `label` ("incline = 9") names it in warnings.
+SweepPoint run_rig_point(const std::string& rig, const RigCommon& c, const RigParams& p, const std::string& label) {
+  SweepPoint pt;
+  if (rig == "screening") {
+    const ScreeningResult s = run_screening(c, p);
+    pt.result = s.passing_percent;
+    pt.details = s.to_json(c);
+  } else {
+    const PilingResult s = run_piling(c, p);
+    pt.result = s.angle_mean_deg;
+    pt.details = s.to_json(c);
+    pt.details.erase("fit");
+    for (const auto& w : s.warnings) fmt::print(stderr, "warning: sweep {}: {}\n", label, w);
+  }
+  return pt;
+}
+
+}  // namespace
+
 SweepResult run_sweep(const std::string& rig, const RigCommon& c, const RigParams& base, const std::string& param,
-                      const std::vector<double>& values, double tolerance) {
+                      const std::vector<double>& values, double tolerance, const SweepPointRun& run_point) {
   if (rig != "screening" && rig != "piling")
     throw Error(fmt::format("sweep: unknown rig '{}' (use screening or piling)", rig));
   if (values.empty()) throw Error("sweep: --values is empty");
@@ -56,36 +87,58 @@ SweepResult run_sweep(const std::string& rig, const RigCommon& c, const RigParam
   r.metric = rig == "screening" ? "passing_percent" : "angle_mean_deg";
   for (const auto& p : base.all())
     if (p.name == param) r.unit = p.unit;
-  for (std::size_t i = 0; i < values.size(); ++i) {
+  auto point_params = [&](double value) {
     RigParams p = base;
-    p.set_value(param, values[i]);
+    p.set_value(param, value);
+    return p;
+  };
+  auto named = [&](double value) { return fmt::format("{} = {}", param, format_param_value(value, r.unit)); };
+  // A value the rig refuses is a bad argument: said before any point runs, not after hours of them.
+  for (double v : values) {
+    try {
+      if (rig == "screening") screening_config(c, point_params(v));
+      else piling_config(c, point_params(v));
+    } catch (const Error& e) {
+      throw Error(fmt::format("sweep {}: {}: {}", rig, named(v), e.what()));
+    }
+  }
+  for (std::size_t i = 0; i < values.size(); ++i) {
+    const RigParams p = point_params(values[i]);
     RigCommon ci = c;
     if (!c.out_dir.empty()) ci.out_dir = (std::filesystem::path(c.out_dir) / fmt::format("{}_{:02d}", param, i)).string();
     SweepPoint pt;
-    pt.value = values[i];
-    if (rig == "screening") {
-      const ScreeningResult s = run_screening(ci, p);
-      pt.result = s.passing_percent;
-      pt.details = s.to_json(ci);
-    } else {
-      const PilingResult s = run_piling(ci, p);
-      pt.result = s.angle_mean_deg;
-      pt.details = s.to_json(ci);
-      pt.details.erase("fit");
-      for (const auto& w : s.warnings) fmt::print(stderr, "warning: sweep {} = {:g}: {}\n", param, values[i], w);
+    // A point that fails (no angle measured, a blow-up, an output that cannot be written) is
+    // recorded and the sweep goes on; memory that runs out would run out again: it stops.
+    try {
+      pt = run_point ? run_point(ci, p) : run_rig_point(rig, ci, p, named(values[i]));
+    } catch (const OutOfMemoryError& e) {
+      throw OutOfMemoryError(fmt::format("sweep {} stopped at {}: {}", rig, named(values[i]), e.what()));
+    } catch (const Error& e) {
+      pt = SweepPoint();
+      pt.error = *e.what() ? e.what() : "the run failed (no message)";
     }
-    if (!c.quiet) fmt::print(stderr, "sweep {} = {:g}: {} = {:.3f}\n", param, values[i], r.metric, pt.result);
+    pt.value = values[i];
+    if (pt.failed())
+      fmt::print(stderr, "sweep {}: failed, going on with the next value: {}\n", named(values[i]), pt.error);
+    else if (!c.quiet) fmt::print(stderr, "sweep {}: {} = {:.3f}\n", named(values[i]), r.metric, pt.result);
     r.points.push_back(std::move(pt));
   }
-  std::vector<double> res;
-  for (const auto& p : r.points) res.push_back(p.result);
-  if (r.points.size() >= 2) r.stable_from = r.points[stable_from_index(res, tolerance)].value;
+  std::vector<double> res, ran;
+  for (const auto& p : r.points)
+    if (!p.failed()) {
+      res.push_back(p.result);
+      ran.push_back(p.value);
+    }
+  if (res.size() >= 2) r.stable_from = ran[stable_from_index(res, tolerance)];
   return r;
 }
 
 void write_sweep_csv(const SweepResult& r, const std::string& path) {
-  io::CsvWriter w(path, {r.param + (r.unit == "1" ? "" : " [" + r.unit + "]"), r.metric});
-  for (const auto& p : r.points) w.row(std::vector<double>{p.value, p.result});
+  io::CsvWriter w(path, {r.param + (r.unit == "1" ? "" : " [" + r.unit + "]"), r.metric, "error"});
+  for (const auto& p : r.points) {
+    if (p.failed()) w.row({p.value, std::string(), p.error});
+    else w.row({p.value, p.result, std::string()});
+  }
   w.finish();
 }
 
@@ -98,34 +151,47 @@ std::string axis_label(double v) { return fmt::format("{:.4g}", v); }
 void write_sweep_plot(const SweepResult& r, const std::string& path) {
   const int W = 900, H = 560, left = 90, right = 30, top = 60, bottom = 80;
   cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
-  if (r.points.empty()) throw Error("sweep plot: no points");
   const double shown_scale = r.unit == "m" ? 1e3 : 1.0;  // lengths drawn in mm
   const std::string unit = r.unit == "m" ? "mm" : (r.unit == "1" ? "" : r.unit);
+  std::vector<const SweepPoint*> ran;
+  for (const auto& p : r.points)
+    if (!p.failed()) ran.push_back(&p);
+  // The x axis spans every value (failed ones too), the y axis the results of the points that ran.
   double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
   for (const auto& p : r.points) {
     x0 = std::min(x0, p.value * shown_scale);
     x1 = std::max(x1, p.value * shown_scale);
-    y0 = std::min(y0, p.result);
-    y1 = std::max(y1, p.result);
   }
-  const double last = r.points.back().result;
-  y0 = std::min(y0, last - r.tolerance);
-  y1 = std::max(y1, last + r.tolerance);
+  for (const SweepPoint* p : ran) {
+    y0 = std::min(y0, p->result);
+    y1 = std::max(y1, p->result);
+  }
+  if (r.points.empty()) { x0 = 0; x1 = 1; }
   if (x1 - x0 < 1e-12) { x0 -= 1; x1 += 1; }
+  const double last = ran.empty() ? 0.0 : ran.back()->result;
+  if (ran.empty()) { y0 = 0; y1 = 1; }
+  else {
+    y0 = std::min(y0, last - r.tolerance);
+    y1 = std::max(y1, last + r.tolerance);
+  }
   const double ypad = 0.1 * (y1 - y0 + 1e-9);
   y0 -= ypad;
   y1 += ypad;
   auto px = [&](double x) { return left + (x - x0) / (x1 - x0) * (W - left - right); };
   auto py = [&](double y) { return H - bottom - (y - y0) / (y1 - y0) * (H - top - bottom); };
-  const cv::Scalar black(0, 0, 0), grey(200, 200, 200), blue(180, 90, 30), green(60, 160, 60);
+  const cv::Scalar black(0, 0, 0), grey(200, 200, 200), blue(180, 90, 30), green(60, 160, 60), red(40, 40, 220);
   // Tolerance band around the last result.
-  cv::rectangle(img, cv::Point(left, static_cast<int>(py(last + r.tolerance))),
-                cv::Point(W - right, static_cast<int>(py(last - r.tolerance))), cv::Scalar(225, 240, 225), cv::FILLED);
+  if (!ran.empty())
+    cv::rectangle(img, cv::Point(left, static_cast<int>(py(last + r.tolerance))),
+                  cv::Point(W - right, static_cast<int>(py(last - r.tolerance))), cv::Scalar(225, 240, 225),
+                  cv::FILLED);
   for (int k = 0; k <= 5; ++k) {
     const double yv = y0 + (y1 - y0) * k / 5, xv = x0 + (x1 - x0) * k / 5;
     const int yy = static_cast<int>(py(yv)), xx = static_cast<int>(px(xv));
-    cv::line(img, cv::Point(left, yy), cv::Point(W - right, yy), grey, 1);
-    cv::putText(img, axis_label(yv), cv::Point(8, yy + 5), cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1, cv::LINE_AA);
+    if (!ran.empty()) {  // no result: no scale to label
+      cv::line(img, cv::Point(left, yy), cv::Point(W - right, yy), grey, 1);
+      cv::putText(img, axis_label(yv), cv::Point(8, yy + 5), cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1, cv::LINE_AA);
+    }
     cv::line(img, cv::Point(xx, H - bottom), cv::Point(xx, H - bottom + 6), black, 1);
     cv::putText(img, axis_label(xv), cv::Point(xx - 20, H - bottom + 24), cv::FONT_HERSHEY_SIMPLEX, 0.45, black, 1,
                 cv::LINE_AA);
@@ -136,15 +202,28 @@ void write_sweep_plot(const SweepResult& r, const std::string& path) {
     cv::line(img, cv::Point(xx, top), cv::Point(xx, H - bottom), green, 2, cv::LINE_AA);
   }
   std::vector<cv::Point> pts;
-  for (const auto& p : r.points) pts.emplace_back(static_cast<int>(px(p.value * shown_scale)), static_cast<int>(py(p.result)));
-  cv::polylines(img, pts, false, blue, 2, cv::LINE_AA);
+  for (const SweepPoint* p : ran)
+    pts.emplace_back(static_cast<int>(px(p->value * shown_scale)), static_cast<int>(py(p->result)));
+  if (pts.size() >= 2) cv::polylines(img, pts, false, blue, 2, cv::LINE_AA);
   for (const auto& q : pts) cv::circle(img, q, 5, blue, cv::FILLED, cv::LINE_AA);
+  // A failed point has no result: a red cross on the x axis at its value.
+  for (const auto& p : r.points) {
+    if (!p.failed()) continue;
+    const int xx = static_cast<int>(px(p.value * shown_scale)), yy = H - bottom - 10;
+    cv::line(img, cv::Point(xx - 7, yy - 7), cv::Point(xx + 7, yy + 7), red, 2, cv::LINE_AA);
+    cv::line(img, cv::Point(xx - 7, yy + 7), cv::Point(xx + 7, yy - 7), red, 2, cv::LINE_AA);
+  }
   const std::string title =
       fmt::format("{} sweep: {} vs {}{}", r.rig, r.metric, r.param,
                   r.stable_from ? fmt::format("  -  stable from {:g}{} (tolerance {:g})", *r.stable_from * shown_scale,
                                               unit.empty() ? "" : " " + unit, r.tolerance)
                                 : std::string());
-  cv::putText(img, title, cv::Point(left, 35), cv::FONT_HERSHEY_SIMPLEX, 0.6, black, 1, cv::LINE_AA);
+  cv::putText(img, title, cv::Point(left, 30), cv::FONT_HERSHEY_SIMPLEX, 0.6, black, 1, cv::LINE_AA);
+  if (r.failed() > 0)
+    cv::putText(img,
+                ran.empty() ? fmt::format("every point failed ({}): no result to plot", r.failed())
+                            : fmt::format("x: {} of {} points failed (no result)", r.failed(), r.points.size()),
+                cv::Point(left, 50), cv::FONT_HERSHEY_SIMPLEX, 0.5, red, 1, cv::LINE_AA);
   cv::putText(img, r.param + (unit.empty() ? "" : " [" + unit + "]"), cv::Point(W / 2 - 60, H - 25),
               cv::FONT_HERSHEY_SIMPLEX, 0.55, black, 1, cv::LINE_AA);
   if (!cv::imwrite(path, img)) throw Error(fmt::format("sweep: cannot write '{}'", path));

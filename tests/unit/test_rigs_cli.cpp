@@ -56,6 +56,41 @@ TEST_F(RigsCli, ScreeningSweepOverIncline) {
   EXPECT_TRUE(fs::exists(dir_ / "sweep_screening_incline.json"));
 }
 
+// One seed leaves no slope: that point of a piling sweep fails ("no piling angle"). It ended
+// the sweep, and the CSV, plot and JSON were never written. Now the other points run, the files
+// are written with the failed point marked, and the sweep exits with status 2 naming it.
+TEST_F(RigsCli, PilingSweepGoesOnAfterAPointWithoutAnAngle) {
+  const auto r = soydem("sweep piling --param particles --values 1,5 --quick --threads 1 --settle-time 0.05 "
+                        "--run-time 0.1 --out '" + dir_.string() + "'");
+  EXPECT_EQ(r.status, 2) << r.output;
+  // The table, with the failed point, then one error naming the value and why.
+  EXPECT_NE(r.output.find("sweep particles = 1: failed, going on with the next value: piling rig: no piling angle"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("             1          failed\n"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("wrote " + (dir_ / "sweep_piling_particles").string() + ".csv"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("error: sweep piling over particles: 1 of 2 points failed; the others' results are in"),
+            std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("\n  particles = 1: piling rig: no piling angle"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("internal error"), std::string::npos) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(runtest::read_text(dir_ / "sweep_piling_particles.json"));
+  ASSERT_EQ(j["points"].size(), 2u);
+  EXPECT_EQ(j["failed"], 1);
+  EXPECT_TRUE(j["points"][0]["result"].is_null());
+  EXPECT_NE(j["points"][0]["error"].get<std::string>().find("no piling angle"), std::string::npos);
+  EXPECT_TRUE(j["points"][1]["error"].is_null());
+  EXPECT_TRUE(j["points"][1]["result"].is_number());
+  EXPECT_EQ(j["points"][1]["details"]["particles"], 5);
+  // The failed point's own run is kept (its summary.json, as a single piling run keeps it).
+  EXPECT_TRUE(fs::exists(dir_ / "particles_00" / "summary.json"));
+  EXPECT_TRUE(fs::exists(dir_ / "particles_01" / "summary.json"));
+  const std::string csv = runtest::read_text(dir_ / "sweep_piling_particles.csv");
+  EXPECT_EQ(csv.rfind("particles,angle_mean_deg,error\n1,,\"piling rig: no piling angle", 0), 0u) << csv;
+  EXPECT_TRUE(fs::exists(dir_ / "sweep_piling_particles.png"));
+}
+
 TEST_F(RigsCli, ScreeningWithTheLinearLaw) {
   const auto r = soydem("screening --contact linear " + kTinyScreening + " --out '" + dir_.string() + "'");
   ASSERT_EQ(r.status, 0) << r.output;

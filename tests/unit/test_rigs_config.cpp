@@ -1,12 +1,18 @@
 // Rig scenarios as configs: the exported text loads with the ordinary loader, parameters
-// parse with units, the fill region is inside the tilted box, sweeps find "stable from".
+// parse with units, the fill region is inside the tilted box, sweeps find "stable from" and
+// go on after a failed point.
 #include "soydem/config.hpp"
 #include "soydem/rigs.hpp"
 #include "soydem/shapes_wall.hpp"
 
 #include <gtest/gtest.h>
 
+#include <unistd.h>
+
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <new>
 
 using namespace soydem;
 using namespace soydem::rigs;
@@ -100,4 +106,108 @@ TEST(RigsConfig, StableFromAndCollisionCounter) {
   EXPECT_EQ(cc.collisions()[0], 2);
   EXPECT_EQ(cc.collisions()[1], 1);
   EXPECT_EQ(cc.collisions()[2], 3);
+}
+
+// A point whose run throws soydem::Error used to end the whole sweep, the later points and the
+// CSV and plot lost. It is kept as failed now, and the sweep goes on (the rig's run replaced by
+// a stand-in that fails at 7 deg: no simulation).
+TEST(RigsConfig, SweepGoesOnAfterAFailedPointAndKeepsItsError) {
+  namespace fs = std::filesystem;
+  RigCommon c;
+  c.quick = true;
+  std::vector<double> ran;
+  const SweepPointRun fake = [&](const RigCommon&, const RigParams& p) {
+    const double incline = p.get("incline");
+    ran.push_back(incline);
+    if (incline == 7) throw Error("piling rig: no piling angle: the front view holds no pile");
+    SweepPoint pt;
+    pt.result = incline == 11 ? 29.5 : 40 - incline;  // 35, (33), 31, 29.5
+    pt.details = {{"incline", incline}};
+    return pt;
+  };
+  const SweepResult r = run_sweep("screening", c, screening_params("J-17", true), "incline", {5, 7, 9, 11}, 2.0, fake);
+  EXPECT_EQ(ran, (std::vector<double>{5, 7, 9, 11}));
+  ASSERT_EQ(r.points.size(), 4u);
+  EXPECT_EQ(r.failed(), 1u);
+  EXPECT_FALSE(r.points[0].failed());
+  EXPECT_TRUE(r.points[1].failed());
+  EXPECT_DOUBLE_EQ(r.points[1].value, 7.0);
+  EXPECT_EQ(r.points[1].error, "piling rig: no piling angle: the front view holds no pile");
+  EXPECT_DOUBLE_EQ(r.points[3].result, 29.5);
+  // "Stable from" over the points that ran: 35, 31, 29.5 within 2 of 29.5 from 9 deg.
+  ASSERT_TRUE(r.stable_from.has_value());
+  EXPECT_DOUBLE_EQ(*r.stable_from, 9.0);
+  const nlohmann::json j = r.to_json();
+  EXPECT_EQ(j["failed"], 1);
+  EXPECT_TRUE(j["points"][1]["result"].is_null());
+  EXPECT_EQ(j["points"][1]["error"], r.points[1].error);
+  EXPECT_TRUE(j["points"][0]["error"].is_null());
+  EXPECT_DOUBLE_EQ(j["points"][0]["result"].get<double>(), 35.0);
+
+  // The CSV keeps its columns and adds `error`: a failed point's result cell is empty.
+  const fs::path dir = fs::temp_directory_path() / ("soydem_sweep_failed_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  write_sweep_csv(r, (dir / "s.csv").string());
+  std::ifstream in(dir / "s.csv");
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  ASSERT_EQ(lines.size(), 5u);
+  EXPECT_EQ(lines[0], "incline [deg],passing_percent,error");
+  EXPECT_EQ(lines[1], "5,35,");
+  EXPECT_EQ(lines[2], "7,,piling rig: no piling angle: the front view holds no pile");
+  EXPECT_EQ(lines[4], "11,29.5,");
+  // The plot: the points that ran, the failed one marked; and a sweep whose every point failed
+  // is drawn too (it threw "sweep plot: no points" for an empty sweep).
+  write_sweep_plot(r, (dir / "s.png").string());
+  EXPECT_TRUE(fs::exists(dir / "s.png"));
+  const SweepResult none = run_sweep("screening", c, screening_params("J-17", true), "incline", {5, 7}, 2.0,
+                                     [](const RigCommon&, const RigParams&) -> SweepPoint { throw Error("no"); });
+  EXPECT_EQ(none.failed(), 2u);
+  EXPECT_FALSE(none.stable_from.has_value());
+  write_sweep_plot(none, (dir / "none.png").string());
+  EXPECT_TRUE(fs::exists(dir / "none.png"));
+  fs::remove_all(dir);
+}
+
+// What must still end a sweep at once: a value the rig refuses (before any point runs: it
+// was found only when its turn came), and memory that runs out (it would again).
+TEST(RigsConfig, SweepStopsForARefusedValueAndForOutOfMemory) {
+  RigCommon c;
+  c.quick = true;
+  int runs = 0;
+  const SweepPointRun count = [&](const RigCommon&, const RigParams& p) {
+    ++runs;
+    if (p.get("particles") == 30) throw OutOfMemoryError("pile.yaml: out of memory while running, at step 3");
+    if (p.get("particles") == 40) throw std::bad_alloc();
+    SweepPoint pt;
+    pt.result = 30;
+    return pt;
+  };
+  const RigParams piling = piling_params("J-17", true);
+  try {
+    run_sweep("piling", c, piling, "particles", {20, 10, 0}, 1.0, count);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("sweep piling: particles = 0: --particles: at least one seed"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(runs, 0);
+  try {
+    run_sweep("piling", c, piling, "particles", {20, 30, 50}, 1.0, count);
+    FAIL() << "no error";
+  } catch (const OutOfMemoryError& e) {
+    EXPECT_NE(std::string(e.what()).find("sweep piling stopped at particles = 30: pile.yaml: out of memory"),
+              std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(runs, 2);  // 50 was not run
+  runs = 0;
+  EXPECT_THROW(run_sweep("piling", c, piling, "particles", {20, 40, 50}, 1.0, count), std::bad_alloc);
+  EXPECT_EQ(runs, 2);
+  // The sweep's own arguments, as before.
+  EXPECT_THROW(run_sweep("piling", c, piling, "no-such", {1}, 1.0, count), Error);
+  EXPECT_THROW(run_sweep("piling", c, piling, "particles", {}, 1.0, count), Error);
+  EXPECT_THROW(run_sweep("piling", c, piling, "particles", {10}, 0.0, count), Error);
+  EXPECT_EQ(runs, 2);
 }
