@@ -77,6 +77,11 @@ struct StlMesh {
 // coordinates, no triangles, or only degenerate (zero-area) triangles. Degenerate
 // triangles among good ones are skipped and counted.
 StlMesh read_stl(const std::string& path, const StlReadOptions& options = {});
+// The two halves of read_stl, for a reader that also needs the bytes (the loader hashes them
+// for checkpoints): the file's bytes (refused before reading: a directory, a device, a pipe,
+// more than 1 GiB; Error "STL file '<path>': ..."), and the mesh parsed from them.
+std::string read_stl_bytes(const std::string& path);
+StlMesh parse_stl(const std::string& bytes, const std::string& path, const StlReadOptions& options = {});
 
 // Writes a mesh as STL (facet normals from the vertex order). Throws Error when the file
 // cannot be written.

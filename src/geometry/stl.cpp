@@ -1,4 +1,5 @@
 // STL reading and writing (ASCII and binary), units and placement of CAD meshes.
+#include "soydem/io/file_input.hpp"
 #include "soydem/shapes_wall.hpp"
 
 #include <fmt/core.h>
@@ -10,10 +11,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstring>
-#include <filesystem>
 #include <fstream>
-#include <iterator>
-#include <sstream>
 #include <unordered_map>
 
 namespace soydem {
@@ -57,26 +55,14 @@ bool degenerate(const Triangle& t) {
 // 21 million binary triangles, far beyond a wall mesh the contact search can use.
 constexpr std::uintmax_t kMaxStlBytes = std::uintmax_t(1) << 30;
 
-std::string read_file_bytes(const std::string& path) {
-  // A directory, a device (/dev/zero, /dev/urandom) or a pipe is no STL: reading one fails
-  // deep inside the stream library or never ends.
-  std::error_code ec;
-  const auto st = std::filesystem::status(path, ec);
-  if (!ec && std::filesystem::exists(st)) {
-    if (std::filesystem::is_directory(st))
-      throw Error(fmt::format("STL file '{}': is a directory, not an STL file", path));
-    if (!std::filesystem::is_regular_file(st))
-      throw Error(fmt::format("STL file '{}': not a regular file (a device, pipe or socket), not an STL file", path));
-    const std::uintmax_t size = std::filesystem::file_size(path, ec);
-    if (!ec && size > kMaxStlBytes)
-      throw Error(fmt::format("STL file '{}': {} bytes, more than the {} bytes (1 GiB) a wall mesh may have", path,
-                              size, kMaxStlBytes));
-  }
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(fmt::format("STL file '{}': cannot open it (missing or unreadable)", path));
-  std::string data((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  if (in.bad()) throw Error(fmt::format("STL file '{}': read error", path));
-  return data;
+// The options' checks, before a file is read or parsed.
+void check_read_options(const std::string& path, const StlReadOptions& options) {
+  if (!(options.unit > 0) || !std::isfinite(options.unit))
+    throw Error(fmt::format("STL file '{}': the unit factor must be positive", path));
+  if (!(options.transform.scale > 0) || !std::isfinite(options.transform.scale))
+    throw Error(fmt::format("STL file '{}': the scale must be positive and finite", path));
+  if (!(options.weld_tolerance > 0) || !(options.weld_tolerance <= 1e-3))
+    throw Error(fmt::format("STL file '{}': the weld tolerance must be in (0, 1e-3]", path));
 }
 
 // Whitespace tokenizer that remembers line numbers for messages.
@@ -202,14 +188,18 @@ bool looks_like_text(const std::string& data) {
 
 }  // namespace
 
+std::string read_stl_bytes(const std::string& path) {
+  // A pipe is refused too: binary or ASCII is told from the whole file's size.
+  return io::read_whole_file(path, "STL file", {true, kMaxStlBytes, "(1 GiB) a wall mesh may have"});
+}
+
 StlMesh read_stl(const std::string& path, const StlReadOptions& options) {
-  if (!(options.unit > 0) || !std::isfinite(options.unit))
-    throw Error(fmt::format("STL file '{}': the unit factor must be positive", path));
-  if (!(options.transform.scale > 0) || !std::isfinite(options.transform.scale))
-    throw Error(fmt::format("STL file '{}': the scale must be positive and finite", path));
-  if (!(options.weld_tolerance > 0) || !(options.weld_tolerance <= 1e-3))
-    throw Error(fmt::format("STL file '{}': the weld tolerance must be in (0, 1e-3]", path));
-  const std::string data = read_file_bytes(path);
+  check_read_options(path, options);
+  return parse_stl(read_stl_bytes(path), path, options);
+}
+
+StlMesh parse_stl(const std::string& data, const std::string& path, const StlReadOptions& options) {
+  check_read_options(path, options);
   StlMesh out;
   out.path = path;
 

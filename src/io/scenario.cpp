@@ -1,5 +1,6 @@
 // Building a Simulation from a scenario config. Schema: docs/config.md.
 #include "soydem/config.hpp"
+#include "soydem/io/file_input.hpp"
 #include "soydem/shapes.hpp"
 #include "soydem/shapes_wall.hpp"
 #include "rigs/config_sections.hpp"
@@ -16,6 +17,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <new>
 #include <sstream>
 
@@ -319,24 +321,6 @@ std::string resolve_path(const ConfigNode& n, const std::string& p) {
   return (fs::path(n.file()).parent_path() / p).string();
 }
 
-// Why the file at `path` cannot be read as a table or config ("" when it may): a directory
-// gives a stream error deep in the library, a device (/dev/zero, /dev/urandom) never ends. A
-// pipe is allowed (`<(...)`); a missing file is left to the reader, whose message says so.
-std::string not_a_file(const std::string& path) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  const fs::file_status st = fs::status(path, ec);
-  if (ec || !fs::exists(st)) return {};
-  if (fs::is_directory(st)) return "is a directory";
-  if (fs::is_character_file(st) || fs::is_block_file(st)) return "is a device, not a regular file";
-  return {};
-}
-
-void require_regular_file(const ConfigNode& n, const std::string& path, const char* what) {
-  const std::string why = not_a_file(path);
-  if (!why.empty()) n.fail(fmt::format("'{}' {}: not a {} file", path, why, what));
-}
-
 // "FILE:LINE: 'dotted.key'" of `key` in `n` (its own line, or its --set), for messages made by
 // readers that take a `where` text; the map's own place when the key is absent.
 std::string key_where(const ConfigNode& n, const std::string& key) {
@@ -351,13 +335,19 @@ std::string read_path(const ConfigNode& n, const std::string& key) {
   return p;
 }
 
-// Notes a file the scenario is built from, with the hash of its bytes now (Scenario::input_files).
-void note_input_file(const ConfigNode& key, const std::string& path, Scenario& sc) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return;  // the reader has said what is wrong with it
-  std::stringstream ss;
-  ss << in.rdbuf();
-  sc.input_files.push_back({key.path(), absolute_path(path), content_hash(ss.str())});
+// Reads a file the scenario is built from (`path`, given at `key`) with `read`, a failure
+// being an error at the key, and notes it with the hash of its bytes (Scenario::input_files):
+// the bytes the caller parses are the ones hashed, read once (a pipe can be read only once).
+std::string read_input_file(const ConfigNode& key, const std::string& path, Scenario& sc,
+                            const std::function<std::string(const std::string&)>& read) {
+  std::string bytes;
+  try {
+    bytes = read(path);
+  } catch (const Error& e) {
+    key.fail(e.what());
+  }
+  sc.input_files.push_back({key.path(), absolute_path(path), content_hash(bytes)});
+  return bytes;
 }
 
 void build_wall_shapes(const ConfigNode& w, WallGroup& g, Scenario& sc) {
@@ -405,12 +395,12 @@ void build_wall_shapes(const ConfigNode& w, WallGroup& g, Scenario& sc) {
       o.transform.rotation = MeshTransform::rotation_euler_xyz_deg(w.vec3("euler_deg", Vec3::Zero()));
     o.transform.translation = w.vec3("translate", Vec3::Zero());
     const std::string file = read_path(w, "file");
+    const std::string bytes = read_input_file(w.at("file"), file, sc, read_stl_bytes);
     try {
-      g.shapes.push_back(std::make_shared<MeshShape>(MeshShape::from_stl(file, o)));
+      g.shapes.push_back(std::make_shared<MeshShape>(parse_stl(bytes, file, o).mesh, file));
     } catch (const Error& e) {
       w.at("file").fail(e.what());  // the STL's own problem, at the key that names it
     }
-    note_input_file(w.at("file"), file, sc);
   } else if (type == "perforated_plate") {
     keys({"length", "width", "thickness", "hole_diameter", "pitch", "lattice", "perforated_x0", "perforated_x1",
           "edge_clearance"});
@@ -502,9 +492,10 @@ BodyTemplate read_template(const std::string& name, const ConfigNode& t, Scenari
     std::string source = t.where();
     if (t.has("spheres_csv")) {
       source = read_path(t, "spheres_csv");
-      require_regular_file(t.at("spheres_csv"), source, "sphere table");
-      spheres = read_sphere_table(source, unit);
-      note_input_file(t.at("spheres_csv"), source, sc);
+      std::istringstream table(read_input_file(t.at("spheres_csv"), source, sc, [](const std::string& p) {
+        return io::read_whole_file(p, "sphere table");
+      }));
+      spheres = parse_sphere_table(table, source, unit);
     } else {
       for (const auto& row : t.at("spheres").items()) {
         if (!row.is_sequence() || row.items().size() != 4) row.fail("each sphere is [x, y, z, r]");
@@ -1078,13 +1069,7 @@ Scenario load_scenario_text(const std::string& text, const std::string& name,
 }
 
 Scenario load_scenario_file(const std::string& path, const std::vector<std::pair<std::string, std::string>>& overrides) {
-  if (const std::string why = not_a_file(path); !why.empty())
-    throw Error(fmt::format("{}: {}, not a scenario file", path, why));
-  std::ifstream in(path);
-  if (!in) throw Error(fmt::format("{}: cannot open the scenario file", path));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return load_scenario_text(ss.str(), path, overrides);
+  return load_scenario_text(io::read_whole_file(path, "scenario file"), path, overrides);
 }
 
 }  // namespace soydem

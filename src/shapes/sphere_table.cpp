@@ -1,5 +1,6 @@
 // User sub-sphere tables: parsing with errors that name the file and line, connectivity,
 // and writing a table in mm for other DEM codes.
+#include "soydem/io/file_input.hpp"
 #include "soydem/shapes.hpp"
 
 #include <fmt/core.h>
@@ -142,8 +143,7 @@ std::vector<SubSphere> parse_sphere_table(std::istream& in, const std::string& s
 }
 
 std::vector<SubSphere> read_sphere_table(const std::string& path, LengthUnit unit) {
-  std::ifstream in(path);
-  if (!in) throw Error(fmt::format("{}: cannot open the sphere table", path));
+  std::istringstream in(io::read_whole_file(path, "sphere table"));
   return parse_sphere_table(in, path, unit);
 }
 

@@ -113,7 +113,7 @@ std::vector<BrokenCase> cases() {
        "each sphere is [x, y, z, r]", 9},
       {"missing_csv", replace(b, "ball: {material: glass, sphere: {radius: 0.01}}",
                               "ball: {material: glass, spheres_csv: no_such_file.csv, unit: mm}"),
-       "no_such_file.csv", 0},
+       "no_such_file.csv': cannot open it: No such file or directory", 9},
       {"unknown_wall_type", replace(b, "type: plane", "type: sphere"), "unknown wall type 'sphere'", 11},
       {"plane_zero_normal", replace(b, "normal: [0, 0, 1]", "normal: [0, 0, 0]"), "must not be zero", 11},
       {"box_inverted", replace(b, "type: plane, point: [0, 0, 0], normal: [0, 0, 1]",
@@ -123,12 +123,12 @@ std::vector<BrokenCase> cases() {
                                    "type: box, lo: [0, 0, 0], hi: [1, 1, 1], faces: [top]"),
        "unknown box face 'top'", 11},
       {"missing_stl", replace(b, "type: plane, point: [0, 0, 0], normal: [0, 0, 1]", "type: stl, file: nope.stl"),
-       "nope.stl", 0},
+       "nope.stl': cannot open it: No such file or directory", 11},
       // Not a file: a directory gave a stream-library error (exit 3), /dev/zero std::bad_alloc.
       {"stl_is_a_directory", replace(b, "type: plane, point: [0, 0, 0], normal: [0, 0, 1]", "type: stl, file: /tmp"),
        "'walls.0.file': STL file '/tmp': is a directory", 11},
       {"stl_is_a_device", replace(b, "type: plane, point: [0, 0, 0], normal: [0, 0, 1]", "type: stl, file: /dev/zero"),
-       "'walls.0.file': STL file '/dev/zero': not a regular file", 11},
+       "'walls.0.file': STL file '/dev/zero': is a device, not a regular file", 11},
       // A model's size of 1e-200 m or 1e300 m said "mass must be > 0 (got inf)", naming no size.
       {"model_size_tiny", replace(b, "ball: {material: glass, sphere: {radius: 0.01}}",
                                   "ball: {material: glass, model: yan-13, size: {L: 1e-200, W: 1e-200, T: 1e-200}}"),
@@ -138,10 +138,10 @@ std::vector<BrokenCase> cases() {
        "'templates.ball.size': L, W and T must lie within 0.01 mm .. 1000 mm", 9},
       {"csv_is_a_directory", replace(b, "ball: {material: glass, sphere: {radius: 0.01}}",
                                      "ball: {material: glass, spheres_csv: /tmp, unit: mm}"),
-       "'templates.ball.spheres_csv': '/tmp' is a directory", 9},
+       "'templates.ball.spheres_csv': sphere table '/tmp': is a directory", 9},
       {"csv_is_a_device", replace(b, "ball: {material: glass, sphere: {radius: 0.01}}",
                                   "ball: {material: glass, spheres_csv: /dev/zero, unit: mm}"),
-       "'templates.ball.spheres_csv': '/dev/zero' is a device", 9},
+       "'templates.ball.spheres_csv': sphere table '/dev/zero': is a device, not a regular file", 9},
       {"plate_pitch_small", replace(b, "type: plane, point: [0, 0, 0], normal: [0, 0, 1]",
                                     "type: perforated_plate, length: 0.5, width: 0.1, hole_diameter: 8 mm, pitch: 7 mm"),
        "pitch must be larger", 11},
@@ -462,17 +462,24 @@ TEST(BrokenConfig, AMissingStlIsNamedAtItsFileKey) {
   }
 }
 
-// A scenario path that is a directory said "a scenario must be a YAML map".
-TEST(BrokenConfig, AScenarioThatIsADirectoryIsNamedAsSuch) {
+// A scenario path that is a directory said "a scenario must be a YAML map"; a missing one said
+// "cannot open the scenario file", not why. The scenario, STL and sphere table readers read
+// through one io::read_whole_file and say it the same way.
+TEST(BrokenConfig, AScenarioThatIsNoFileIsNamedAsSuch) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / "soydem_scenario_dir";
   fs::create_directories(dir);
-  try {
-    load_scenario_file(dir.string());
-    FAIL() << "no error";
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find(dir.string() + ": is a directory, not a scenario file"), std::string::npos)
-        << e.what();
+  const std::string missing = (dir / "no_such.yaml").string();
+  for (const auto& [path, expect] :
+       {std::pair{dir.string(), "scenario file '" + dir.string() + "': is a directory"},
+        std::pair{std::string("/dev/zero"), std::string("scenario file '/dev/zero': is a device, not a regular file")},
+        std::pair{missing, "scenario file '" + missing + "': cannot open it: No such file or directory"}}) {
+    try {
+      load_scenario_file(path);
+      FAIL() << path << ": no error";
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find(expect), std::string::npos) << e.what();
+    }
   }
 }
 

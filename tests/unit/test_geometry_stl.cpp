@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <sys/stat.h>
 #include <unistd.h>
 
 using namespace soydem;
@@ -136,7 +137,15 @@ TEST(Stl, DegenerateTrianglesSkippedAndCounted) {
 
 TEST(Stl, BrokenFilesNameTheFileAndTheProblem) {
   const fs::path d = temp_dir();
-  expect_error(d / "missing.stl", "cannot open");
+  expect_error(d / "missing.stl", "cannot open it: No such file or directory");
+  // Refused before reading: a pipe (the format is told from the whole file's size) and a file
+  // larger than 1 GiB (sparse here: nothing is written).
+  ASSERT_EQ(::mkfifo((d / "pipe.stl").c_str(), 0600), 0);
+  expect_error(d / "pipe.stl", "is a pipe or socket, not a regular file");
+  { std::ofstream(d / "huge.stl").put('s'); }
+  fs::resize_file(d / "huge.stl", (std::uintmax_t(1) << 30) + 1);
+  expect_error(d / "huge.stl", "1073741825 bytes, more than the 1073741824 bytes (1 GiB) a wall mesh may have");
+  fs::remove(d / "huge.stl");
 
   write_stl((d / "b.stl").string(), cube(), StlFormat::Binary);
   const std::string bin = slurp(d / "b.stl");

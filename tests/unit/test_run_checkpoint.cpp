@@ -7,8 +7,16 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
+#include <cerrno>
+#include <chrono>
 #include <csignal>
 #include <cstring>
+#include <thread>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 using namespace soydem;
 namespace fs = std::filesystem;
@@ -500,6 +508,27 @@ TEST_F(CheckpointDamage, MissingCheckpointIsNamed) {
   }
 }
 
+// One particle of the template `particle` (a YAML map) 4 mm above the floor mesh floor.stl,
+// for `duration` seconds; `tail` is added at the end (outputs).
+std::string one_particle_on_stl_floor(const std::string& particle, double duration, const std::string& tail = "") {
+  return fmt::format(R"(simulation:
+  duration: {}
+  gravity: [0, 0, -9.81]
+materials:
+  grain: {{density: 1100, youngs_modulus: 1.0e7, poisson_ratio: 0.3}}
+interactions:
+  - {{materials: [grain, grain], restitution: 0.3, friction: 0.5}}
+templates:
+  p: {}
+walls:
+  - {{name: floor, type: stl, file: floor.stl, material: grain}}
+particles:
+  - {{template: p, position: [0, 0, 0.004]}}
+)",
+                     duration, particle) +
+         tail;
+}
+
 // A wall mesh changed after the checkpoint was written: the state belongs to the old mesh. It
 // went unnoticed (the config stores only the path); checkpoints now store each input file's hash.
 class CheckpointInputs : public ::testing::Test {
@@ -507,24 +536,10 @@ class CheckpointInputs : public ::testing::Test {
   void SetUp() override {
     dir_ = runtest::temp_dir("ck_inputs");
     write_floor(0.0);
-    runtest::write_text(dir_ / "ball.yaml", fmt::format(R"(simulation:
-  duration: 0.004
-  gravity: [0, 0, -9.81]
-materials:
-  grain: {{density: 1100, youngs_modulus: 1.0e7, poisson_ratio: 0.3}}
-interactions:
-  - {{materials: [grain, grain], restitution: 0.3, friction: 0.5}}
-templates:
-  ball: {{material: grain, sphere: {{radius: 3 mm}}}}
-walls:
-  - {{name: floor, type: stl, file: floor.stl, material: grain}}
-particles:
-  - {{template: ball, position: [0, 0, 0.004]}}
-outputs:
-  directory: {}
-  checkpoint: 0.002
-)",
-                                                        (dir_ / "out").string()));
+    runtest::write_text(dir_ / "ball.yaml",
+                        one_particle_on_stl_floor("{material: grain, sphere: {radius: 3 mm}}", 0.004,
+                                                  "outputs:\n  directory: " + (dir_ / "out").string() +
+                                                      "\n  checkpoint: 0.002\n"));
     Scenario sc = load_scenario_file((dir_ / "ball.yaml").string());
     ASSERT_EQ(sc.input_files.size(), 1u);
     EXPECT_EQ(sc.input_files[0].key, "walls.0.file");
@@ -614,3 +629,102 @@ TEST_F(CheckpointInputs, StoredConfigErrorsNameTheCheckpoint) {
 }
 
 }  // namespace
+
+namespace {
+
+// A floor of two triangles (ASCII STL) and a two-sphere seed (sphere table in mm), as bytes.
+const std::string kFloorStl = R"(solid floor
+facet normal 0 0 1
+ outer loop
+  vertex -0.05 -0.05 0
+  vertex 0.05 -0.05 0
+  vertex 0.05 0.05 0
+ endloop
+endfacet
+facet normal 0 0 1
+ outer loop
+  vertex -0.05 -0.05 0
+  vertex 0.05 0.05 0
+  vertex -0.05 0.05 0
+ endloop
+endfacet
+endsolid floor
+)";
+const std::string kSeedCsv = "x,y,z,r\n-1,0,0,2\n1,0,0,1.8\n";
+
+std::string seed_on_floor_yaml(const std::string& spheres_csv) {
+  return one_particle_on_stl_floor("{material: grain, spheres_csv: '" + spheres_csv + "', unit: mm}", 0.002);
+}
+
+}  // namespace
+
+// Checkpoints store each input file's hash, and a resume compares it with the file's hash now:
+// the hash must stay the FNV-1a of the file's bytes as read (the numbers below are those a
+// checkpoint written by earlier versions holds for these two files), or every checkpoint
+// written before would be refused as "changed since".
+TEST(RunCheckpointInputs, TheHashesAreThoseOfTheFilesBytes) {
+  const fs::path dir = runtest::temp_dir("ck_input_hashes");
+  runtest::write_text(dir / "floor.stl", kFloorStl);
+  runtest::write_text(dir / "seed.csv", kSeedCsv);
+  runtest::write_text(dir / "seed.yaml", seed_on_floor_yaml("seed.csv"));
+  const Scenario sc = load_scenario_file((dir / "seed.yaml").string());
+  ASSERT_EQ(sc.input_files.size(), 2u);
+  EXPECT_EQ(sc.input_files[0].key, "templates.p.spheres_csv");
+  EXPECT_EQ(sc.input_files[0].hash, content_hash(kSeedCsv));
+  EXPECT_EQ(sc.input_files[0].hash, 0x05abcf4931e47230ull);
+  EXPECT_EQ(sc.input_files[1].key, "walls.0.file");
+  EXPECT_EQ(sc.input_files[1].hash, content_hash(kFloorStl));
+  EXPECT_EQ(sc.input_files[1].hash, 0xb7e576f403bcf61eull);
+  fs::remove_all(dir);
+}
+
+// A sphere table may come through a pipe (a named pipe, `<(...)`): it was read once to build the
+// template and opened again to hash it, which waited for a second writer that never came (here
+// one comes after 3 s with nothing: the hash was then that of no bytes). Read once, it is parsed
+// and hashed from the same bytes.
+TEST(RunCheckpointInputs, ASphereTableFromAPipeIsReadOnce) {
+  const fs::path dir = runtest::temp_dir("ck_input_pipe");
+  runtest::write_text(dir / "floor.stl", kFloorStl);
+  const fs::path fifo = dir / "seed.fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0) << std::strerror(errno);
+  runtest::write_text(dir / "seed.yaml", seed_on_floor_yaml("seed.fifo"));
+  std::atomic<bool> loaded{false};
+  std::thread writer([&] {
+    // Nothing here blocks: an open for writing without a reader fails (ENXIO) and is tried again.
+    const auto t0 = std::chrono::steady_clock::now();
+    auto waited = [&] { return std::chrono::steady_clock::now() - t0; };
+    int fd = -1;
+    while (fd < 0 && waited() < std::chrono::seconds(20)) {
+      fd = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+      if (fd < 0) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    if (fd < 0) return;
+    EXPECT_EQ(::write(fd, kSeedCsv.data(), kSeedCsv.size()), static_cast<ssize_t>(kSeedCsv.size()));
+    ::close(fd);
+    // A reader that opens the pipe again gets an empty writer after 3 s rather than waiting forever.
+    const auto written = waited();
+    while (!loaded && waited() - written < std::chrono::seconds(3))
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    while (!loaded && waited() < std::chrono::seconds(30)) {
+      const int again = ::open(fifo.c_str(), O_WRONLY | O_NONBLOCK);
+      if (again >= 0) ::close(again);
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  });
+  std::string error;
+  std::uint64_t hash = 0;
+  std::size_t spheres = 0;
+  try {
+    const Scenario sc = load_scenario_file((dir / "seed.yaml").string());
+    spheres = sc.sim->spheres().size();
+    if (!sc.input_files.empty()) hash = sc.input_files[0].hash;
+  } catch (const Error& e) {
+    error = e.what();
+  }
+  loaded = true;
+  writer.join();
+  EXPECT_EQ(error, "");
+  EXPECT_EQ(spheres, 2u);
+  EXPECT_EQ(hash, content_hash(kSeedCsv));
+  fs::remove_all(dir);
+}

@@ -76,7 +76,10 @@ TEST(ShapesCsv, MissingFileIsAnError) {
     read_sphere_table("/nonexistent/seed.csv", LengthUnit::Millimetre);
     FAIL();
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("/nonexistent/seed.csv"), std::string::npos);
+    const std::string m = e.what();
+    EXPECT_NE(m.find("sphere table '/nonexistent/seed.csv': cannot open it: No such file or directory"),
+              std::string::npos)
+        << m;
   }
 }
 
