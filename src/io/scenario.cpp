@@ -321,6 +321,9 @@ std::string resolve_path(const ConfigNode& n, const std::string& p) {
   return (fs::path(n.file()).parent_path() / p).string();
 }
 
+// An STL wall without a unit, larger than this across [m], was most likely exported in millimetres.
+constexpr double kStlSpanHintingMillimetres = 20.0;
+
 // "FILE:LINE: 'dotted.key'" of `key` in `n` (its own line, or its --set), for messages made by
 // readers that take a `where` text; the map's own place when the key is absent.
 std::string key_where(const ConfigNode& n, const std::string& key) {
@@ -400,6 +403,18 @@ void build_wall_shapes(const ConfigNode& w, WallGroup& g, Scenario& sc) {
       g.shapes.push_back(std::make_shared<MeshShape>(parse_stl(bytes, file, o).mesh, file));
     } catch (const Error& e) {
       w.at("file").fail(e.what());  // the STL's own problem, at the key that names it
+    }
+    // An STL has no unit of its own and the default is metres (as LIGGGHTS' scale 1): a CAD
+    // export in millimetres then makes a 200 mm hopper 200 m wide, and the seeds fall past it
+    // or the bed is one speck inside it. Said, not refused: a large machine is a valid mesh.
+    if (!w.has("unit")) {
+      const Aabb b = g.shapes.back()->bounds();
+      const double span = (b.hi - b.lo).maxCoeff();
+      if (span > kStlSpanHintingMillimetres)
+        sc.warnings.push_back(fmt::format(
+            "{}: '{}.file': the mesh '{}' is {:.4g} m across, read in metres (the default): if the file is in "
+            "millimetres add 'unit: mm' to the wall (or 'unit: m' to silence this)",
+            w.at("file").where(), w.path(), file, span));
     }
   } else if (type == "perforated_plate") {
     keys({"length", "width", "thickness", "hole_diameter", "pitch", "lattice", "perforated_x0", "perforated_x1",

@@ -187,3 +187,30 @@ outputs:
   EXPECT_EQ(s1["config"]["factories"][1]["name"], "factory1");
   EXPECT_EQ(s1["config"]["presets"][0], "J-17");
 }
+
+// An STL has no unit and the default is metres: a mesh exported in millimetres is 1000x too
+// large. Without a `unit` key, a mesh more than 20 m across is a load warning naming the key;
+// with any unit given, or a mesh of a plausible size, there is none.
+TEST(StlUnit, AMeshInMetresThatLooksLikeMillimetresIsWarnedAbout) {
+  const fs::path dir = fs::temp_directory_path() / "soydem_test_stl_unit";
+  fs::create_directories(dir);
+  SurfaceMesh m;
+  m.vertices = {{-100, -100, 0}, {100, -100, 0}, {0, 100, 0}};  // a 200 mm triangle, in mm
+  m.triangles = {{0, 1, 2}};
+  write_stl((dir / "mm.stl").string(), m, StlFormat::Ascii);
+  auto warnings_with = [&](const std::string& wall) {
+    std::string text = kMinimal;
+    const std::string plane = "{type: plane, normal: [0, 0, 1], material: glass}";
+    text.replace(text.find(plane), plane.size(), wall);
+    std::ofstream((dir / "s.yaml").string()) << text;
+    return load_scenario_file((dir / "s.yaml").string()).warnings;
+  };
+  const auto none_given = warnings_with("{type: stl, file: mm.stl, material: glass}");
+  ASSERT_EQ(none_given.size(), 1u);
+  EXPECT_NE(none_given[0].find("'walls.0.file': the mesh"), std::string::npos) << none_given[0];
+  EXPECT_NE(none_given[0].find("is 200 m across"), std::string::npos) << none_given[0];
+  EXPECT_NE(none_given[0].find("add 'unit: mm'"), std::string::npos) << none_given[0];
+  EXPECT_TRUE(warnings_with("{type: stl, file: mm.stl, unit: mm, material: glass}").empty());
+  EXPECT_TRUE(warnings_with("{type: stl, file: mm.stl, unit: m, material: glass}").empty());
+  EXPECT_TRUE(warnings_with("{type: stl, file: mm.stl, scale: 0.001, material: glass}").empty());
+}
