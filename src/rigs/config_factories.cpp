@@ -67,7 +67,9 @@ void build_factories(const ConfigNode& factories, const std::optional<ConfigNode
       if (!templates || !templates->has(tn) || !templates->at(tn).has("model"))
         sd->fail(fmt::format("a size distribution needs a model template ('{}' has no 'model')", tn));
       const ConfigNode t = templates->at(tn);
-      const BodyTemplate& base = sim.templates()[it->second];
+      // Copied, not a reference into the template table: add_template below grows it (valgrind
+      // found the loop reading the material from the table's freed block).
+      const int material = sim.templates()[it->second].material;
       std::string variety;
       SeedSize mean;
       if (t.has("size")) {
@@ -85,12 +87,12 @@ void build_factories(const ConfigNode& factories, const std::optional<ConfigNode
       if (!(dist.relative_sd >= 0 && dist.relative_sd <= kMaxRelativeSd))
         sd->at("relative_sd").fail(fmt::format("must lie in [0, {:g}]", kMaxRelativeSd));
       const MassConvention conv = parse_mass_convention(t.string("mass_convention", "union"), t.where());
-      const double density = sim.materials()[base.material].density;
+      const double density = sim.materials()[material].density;
       const std::string model = t.string("model");
       SeedSizeSampler sampler(dist, req.seed ^ 0x5eedULL);
       for (long long i = 0; i < count; ++i) {
         const ParticleModel m = build_model(model, sampler.next(), variety);
-        BodyTemplate bt = make_body_template(m, density, base.material, conv, MassOptions::fast());
+        BodyTemplate bt = make_body_template(m, density, material, conv, MassOptions::fast());
         bt.name = fmt::format("{}#{}", tn, i);
         tmpl[static_cast<std::size_t>(i)] = sim.add_template(std::move(bt));
       }
@@ -115,13 +117,10 @@ void build_factories(const ConfigNode& factories, const std::optional<ConfigNode
     req.radii.resize(tmpl.size());
     for (std::size_t i = 0; i < tmpl.size(); ++i) req.radii[i] = sim.templates()[tmpl[i]].bounding_radius;
     const std::vector<Placement> places = place_particles(req);
-    for (std::size_t i = 0; i < places.size(); ++i) {
-      const BodyTemplate& bt = sim.templates()[tmpl[i]];
-      // Placement orientations are uniform, so they can stand for the principal frame directly;
-      // the bounding sphere is centred on the centre of mass.
+    // Placement orientations are uniform, so they can stand for the principal frame directly;
+    // the bounding sphere is centred on the centre of mass.
+    for (std::size_t i = 0; i < places.size(); ++i)
       sim.add_body(tmpl[i], places[i].position, places[i].orientation, velocity);
-      (void)bt;
-    }
   }
 }
 
