@@ -83,16 +83,23 @@ TEST(FreeRotation, AngularMomentumConservedToRoundOffAndEnergyBoundedOverAMillio
   const Vec3 l0 = q * pi;
   auto energy = [&](const Vec3& p) { return 0.5 * p.dot(inv_inertia.cwiseProduct(p)); };
   const double e0 = energy(pi);
-  double max_l = 0, max_e = 0;
+  double max_l = 0, max_e = 0, max_q = 0;
   for (int i = 1; i <= 1000000; ++i) {
     engine::free_rotation(1e-4, inv_inertia, pi, q);
     if (i % 100 == 0) {
       max_l = std::max(max_l, (q * pi - l0).norm() / l0.norm());
       max_e = std::max(max_e, std::abs(energy(pi) - e0) / e0);
+      max_q = std::max(max_q, std::abs(q.norm() - 1));
     }
   }
-  std::printf("10^6 free-rotor steps: max |dL|/|L| = %.3g, max |dE|/E = %.3g\n", max_l, max_e);
-  EXPECT_LT(max_l, 2e-12);  // round-off: ~1e-16 per step, a random walk over 10^6 steps
+  std::printf("10^6 free-rotor steps: max |dL|/|L| = %.3g, max |dE|/E = %.3g, max ||q| - 1| = %.3g\n", max_l, max_e,
+              max_q);
+  // Round-off only. The angles hardly change from step to step, so each step's rounding is
+  // nearly the last one's and the drift can grow linearly rather than as a random walk:
+  // 1.7e-13 with FMA (-march=native, the default build), 1.3e-11 without (SOYDEM_NATIVE=OFF).
+  // A wrong factor (an angle or a sign) breaks L at ~1e-4 within a few steps.
+  EXPECT_LT(max_l, 5e-11);
+  EXPECT_LT(max_q, 1e-15);  // renormalised every step
   EXPECT_LT(max_e, 1e-6);
   EXPECT_GT(q.angularDistance(Quat::Identity()), 0.1);  // it did tumble
 }
