@@ -36,6 +36,9 @@ struct BrokenCase {
   const char* expect;   // substring of the message
   int line;             // expected line in the message (0: not checked)
 };
+// GoogleTest names a case by this (its fallback prints the struct's bytes, padding included,
+// which valgrind reports as a read of uninitialised memory).
+void PrintTo(const BrokenCase& c, std::ostream* os) { *os << c.name; }
 
 std::string replace(std::string s, const std::string& from, const std::string& to) {
   const auto p = s.find(from);
