@@ -84,6 +84,43 @@ std::map<std::string, TemplateParser>& template_sources() {
   return m;
 }
 
+// yaml-cpp keeps both entries of a key written twice in one map and finds the first: a
+// second `duration:` or a second `contact:` section had no effect. Refused with both lines.
+// A map reached twice through an alias is checked once (by its position in the file).
+// `file` begins the message: "FILE:LINE: ..." for a file, or as it is (no line) for a --set value
+// (`in_file` false), whose place is its columns.
+void check_duplicate_keys(const YAML::Node& node, const std::string& path, const std::string& file,
+                          std::set<std::pair<int, int>>& seen_maps, bool in_file = true) {
+  if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i)
+      check_duplicate_keys(node[i], path.empty() ? std::to_string(i) : fmt::format("{}.{}", path, i), file, seen_maps,
+                           in_file);
+    return;
+  }
+  if (!node.IsMap()) return;
+  const YAML::Mark mark = node.Mark();
+  if (mark.line >= 0 && !seen_maps.insert({mark.pos, mark.line}).second) return;
+  std::map<std::string, std::pair<int, int>> first_at;  // key -> line, column (from 1)
+  for (auto it = node.begin(); it != node.end(); ++it) {
+    if (!it->first.IsScalar()) continue;
+    const std::string key = it->first.Scalar();
+    const std::string at = path.empty() ? key : path + "." + key;
+    const int line = it->first.Mark().line + 1, column = it->first.Mark().column + 1;
+    auto [prev, fresh] = first_at.emplace(key, std::make_pair(line, column));
+    if (!fresh) {
+      // Both on one line (a flow map {r: 1, r: 2}): "lines 18 and 18" said nothing; the columns do.
+      const std::string where =
+          prev->second.first == line
+              ? fmt::format("{}at columns {} and {}", in_file ? fmt::format("twice on line {}, ", line) : "",
+                            prev->second.second, column)
+              : fmt::format("lines {} and {}", prev->second.first, line);
+      throw Error(fmt::format("{}: '{}': the key '{}' is given twice in the same map ({}); remove one",
+                              in_file ? fmt::format("{}:{}", file, line) : file, at, key, where));
+    }
+    check_duplicate_keys(it->second, at, file, seen_maps, in_file);
+  }
+}
+
 // Sets node[path] = value (YAML text), creating maps on the way; list indices by number.
 // Errors name the override as where() does ("FILE, --set KEY=VALUE: 'key': message").
 void apply_override(YAML::Node root, const std::string& path, const std::string& value, const std::string& file) {
@@ -115,6 +152,11 @@ void apply_override(YAML::Node root, const std::string& path, const std::string&
   // An empty value would read as an absent key ("missing required key", at a line of the file).
   if (!value_node.IsDefined() || value_node.IsNull())
     throw fail(path, "the value is empty (write KEY=VALUE with a value; '' for an empty text)");
+  // A key twice in the value ({radius: 2 mm, radius: 3 mm}) kept the first, as in a file.
+  {
+    std::set<std::pair<int, int>> seen_maps;
+    check_duplicate_keys(value_node, path, fmt::format("{}, --set {}={}", file, path, value), seen_maps, false);
+  }
   // A list index: digits only (stoul took "-1" for 18446744073709551615).
   auto index_of = [&](const YAML::Node& list, const std::string& key, const std::string& at) {
     const bool digits = !key.empty() && key.size() < 10 &&
@@ -146,39 +188,6 @@ void apply_override(YAML::Node root, const std::string& path, const std::string&
       if (last) cur[key] = value_node;
       else chain.push_back(cur[key]);
     }
-  }
-}
-
-// yaml-cpp keeps both entries of a key written twice in one map and finds the first: a
-// second `duration:` or a second `contact:` section had no effect. Refused with both lines.
-// A map reached twice through an alias is checked once (by its position in the file).
-void check_duplicate_keys(const YAML::Node& node, const std::string& path, const std::string& file,
-                          std::set<std::pair<int, int>>& seen_maps) {
-  if (node.IsSequence()) {
-    for (std::size_t i = 0; i < node.size(); ++i)
-      check_duplicate_keys(node[i], path.empty() ? std::to_string(i) : fmt::format("{}.{}", path, i), file, seen_maps);
-    return;
-  }
-  if (!node.IsMap()) return;
-  const YAML::Mark mark = node.Mark();
-  if (mark.line >= 0 && !seen_maps.insert({mark.pos, mark.line}).second) return;
-  std::map<std::string, std::pair<int, int>> first_at;  // key -> line, column (from 1)
-  for (auto it = node.begin(); it != node.end(); ++it) {
-    if (!it->first.IsScalar()) continue;
-    const std::string key = it->first.Scalar();
-    const std::string at = path.empty() ? key : path + "." + key;
-    const int line = it->first.Mark().line + 1, column = it->first.Mark().column + 1;
-    auto [prev, fresh] = first_at.emplace(key, std::make_pair(line, column));
-    if (!fresh) {
-      // Both on one line (a flow map {r: 1, r: 2}): "lines 18 and 18" said nothing; the columns do.
-      const std::string where =
-          prev->second.first == line
-              ? fmt::format("twice on line {}, at columns {} and {}", line, prev->second.second, column)
-              : fmt::format("lines {} and {}", prev->second.first, line);
-      throw Error(fmt::format("{}:{}: '{}': the key '{}' is given twice in the same map ({}); remove one", file, line,
-                              at, key, where));
-    }
-    check_duplicate_keys(it->second, at, file, seen_maps);
   }
 }
 

@@ -447,6 +447,13 @@ TEST(BrokenConfig, AnOverrideThatCannotBeAppliedIsNamed) {
   EXPECT_NE(bad_yaml.find("base.yaml, --set simulation.duration=[1: 'simulation.duration': the value is not valid YAML"),
             std::string::npos)
       << bad_yaml;
+  // A key twice in the value kept the first silently (the file's own check did not see it).
+  const std::string twice = message_of("templates.ball.sphere", "{radius: 2 mm, radius: 3 mm}");
+  EXPECT_NE(twice.find("base.yaml, --set templates.ball.sphere={radius: 2 mm, radius: 3 mm}: "
+                       "'templates.ball.sphere.radius': the key 'radius' is given twice in the same map (at columns 2 "
+                       "and 16); remove one"),
+            std::string::npos)
+      << twice;
   // Still fine: a new key in a new section, a list item by index.
   EXPECT_NO_THROW(load_scenario_text(kBase, "base.yaml", {{"outputs.directory", "elsewhere"}}));
   EXPECT_NO_THROW(load_scenario_text(kBase, "base.yaml", {{"particles.0.velocity", "[0, 0, 1]"}}));
