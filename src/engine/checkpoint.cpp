@@ -129,7 +129,8 @@ class In {
       v.resize(n);
       // As void*: a Vec3 has no trivial copy assignment in Eigen's terms, but it is three
       // doubles (static_assert above), written the same way by Out::put.
-      std::memcpy(static_cast<void*>(v.data()), b_.data() + pos_, n * sizeof(T));
+      // Not for an empty list: its data() may be null, which memcpy must not get even for 0 bytes.
+      if (n > 0) std::memcpy(static_cast<void*>(v.data()), b_.data() + pos_, n * sizeof(T));
       pos_ += n * sizeof(T);
     } else {
       const std::uint64_t n = count(1);
