@@ -51,6 +51,13 @@ double parse_param_value(const std::string& text, const std::string& unit, const
 // A value of a parameter of unit `unit` as the options take it: lengths in mm ("7.4 mm"),
 // anything else as it is ("9", "1000").
 std::string format_param_value(double value, const std::string& unit);
+// How a sweep shows a parameter of `unit`: lengths in mm (scale 1e3), a plain number ("1")
+// without a unit label, anything else as it is.
+struct ShownUnit {
+  double scale;
+  std::string label;
+};
+ShownUnit shown_unit(const std::string& unit);
 
 // What every rig run shares.
 struct RigCommon {

@@ -48,8 +48,7 @@ std::vector<double> parse_values(const std::string& list, const std::string& uni
 }
 
 void print_table(const rigs::SweepResult& r, const std::string& base) {
-  const double shown = r.unit == "m" ? 1e3 : 1.0;
-  const std::string u = r.unit == "m" ? "mm" : (r.unit == "1" ? "" : r.unit);
+  const auto [shown, u] = rigs::shown_unit(r.unit);
   fmt::print("{} sweep over {} ({}):\n", r.rig, r.param, r.metric);
   fmt::print("  {:>12}  {:>14}\n", r.param + (u.empty() ? "" : " [" + u + "]"), r.metric);
   for (const auto& pt : r.points) {

@@ -61,6 +61,11 @@ std::string format_param_value(double value, const std::string& unit) {
   return unit == "m" ? fmt::format("{:g} mm", value * 1e3) : fmt::format("{:g}", value);
 }
 
+ShownUnit shown_unit(const std::string& unit) {
+  if (unit == "m") return {1e3, "mm"};
+  return {1.0, unit == "1" ? "" : unit};
+}
+
 void RigParams::add(RigParam p) {
   if (has(p.name)) throw Error(fmt::format("rig parameter '{}' defined twice", p.name));
   params_.push_back(std::move(p));

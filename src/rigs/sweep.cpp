@@ -151,8 +151,7 @@ std::string axis_label(double v) { return fmt::format("{:.4g}", v); }
 void write_sweep_plot(const SweepResult& r, const std::string& path) {
   const int W = 900, H = 560, left = 90, right = 30, top = 60, bottom = 80;
   cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
-  const double shown_scale = r.unit == "m" ? 1e3 : 1.0;  // lengths drawn in mm
-  const std::string unit = r.unit == "m" ? "mm" : (r.unit == "1" ? "" : r.unit);
+  const auto [shown_scale, unit] = shown_unit(r.unit);  // lengths drawn in mm
   std::vector<const SweepPoint*> ran;
   for (const auto& p : r.points)
     if (!p.failed()) ran.push_back(&p);
