@@ -312,6 +312,9 @@ class Simulation {
   void index_contacts();
   void put_restored_lists_in_order();
   void spatial_sort();
+  // The bodies old_slots[0], old_slots[1], ... (with their spheres) become slots 0, 1, ...; the
+  // others go. new_sphere[k] is old sphere k's new index (untouched for a body that goes).
+  void gather_bodies(const std::vector<int>& old_slots, std::vector<int>& new_sphere);
   void update_walls();
   void compute_forces(bool then_kick);  // then_kick: the step's second half kick too
   bool forces_in_parallel(bool then_kick) const;  // compute_forces shares its work between threads

@@ -232,33 +232,25 @@ std::int64_t Simulation::add_body(int template_index, const Vec3& position, cons
   return next_id_++;
 }
 
-std::size_t Simulation::remove_bodies(const std::function<bool(std::size_t)>& pred) {
-  const std::size_t n = bodies_.size();
-  std::vector<int> new_slot(n, -1);
-  int kept = 0;
-  for (std::size_t i = 0; i < n; ++i)
-    if (!pred(i)) new_slot[i] = kept++;
-  const std::size_t removed = n - static_cast<std::size_t>(kept);
-  if (removed == 0) return 0;
+void Simulation::gather_bodies(const std::vector<int>& old_slots, std::vector<int>& new_sphere) {
   BodyArrays b;
   SphereArrays s;
-  std::vector<int> new_sphere(spheres_.size(), -1);
   b.first_sphere.push_back(0);
-  for (std::size_t i = 0; i < n; ++i) {
-    if (new_slot[i] < 0) continue;
-    b.id.push_back(bodies_.id[i]);
-    b.template_index.push_back(bodies_.template_index[i]);
-    b.position.push_back(bodies_.position[i]);
-    b.velocity.push_back(bodies_.velocity[i]);
-    b.orientation.push_back(bodies_.orientation[i]);
-    b.angular_momentum_body.push_back(bodies_.angular_momentum_body[i]);
-    b.force.push_back(bodies_.force[i]);
-    b.torque.push_back(bodies_.torque[i]);
-    b.mass.push_back(bodies_.mass[i]);
-    b.inv_inertia.push_back(bodies_.inv_inertia[i]);
-    for (int k = bodies_.first_sphere[i]; k < bodies_.first_sphere[i + 1]; ++k) {
+  for (std::size_t i = 0; i < old_slots.size(); ++i) {
+    const int o = old_slots[i];
+    b.id.push_back(bodies_.id[o]);
+    b.template_index.push_back(bodies_.template_index[o]);
+    b.position.push_back(bodies_.position[o]);
+    b.velocity.push_back(bodies_.velocity[o]);
+    b.orientation.push_back(bodies_.orientation[o]);
+    b.angular_momentum_body.push_back(bodies_.angular_momentum_body[o]);
+    b.force.push_back(bodies_.force[o]);
+    b.torque.push_back(bodies_.torque[o]);
+    b.mass.push_back(bodies_.mass[o]);
+    b.inv_inertia.push_back(bodies_.inv_inertia[o]);
+    for (int k = bodies_.first_sphere[o]; k < bodies_.first_sphere[o + 1]; ++k) {
       new_sphere[k] = static_cast<int>(s.body.size());
-      s.body.push_back(new_slot[i]);
+      s.body.push_back(static_cast<int>(i));
       s.offset.push_back(spheres_.offset[k]);
       s.radius.push_back(spheres_.radius[k]);
       s.position.push_back(spheres_.position[k]);
@@ -267,6 +259,22 @@ std::size_t Simulation::remove_bodies(const std::function<bool(std::size_t)>& pr
   }
   bodies_ = std::move(b);
   spheres_ = std::move(s);
+}
+
+std::size_t Simulation::remove_bodies(const std::function<bool(std::size_t)>& pred) {
+  const std::size_t n = bodies_.size();
+  std::vector<int> new_slot(n, -1);
+  int kept = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    if (!pred(i)) new_slot[i] = kept++;
+  const std::size_t removed = n - static_cast<std::size_t>(kept);
+  if (removed == 0) return 0;
+  std::vector<int> kept_slots;
+  kept_slots.reserve(static_cast<std::size_t>(kept));
+  for (std::size_t i = 0; i < n; ++i)
+    if (new_slot[i] >= 0) kept_slots.push_back(static_cast<int>(i));
+  std::vector<int> new_sphere(spheres_.size(), -1);
+  gather_bodies(kept_slots, new_sphere);
   // Contacts of removed bodies go; the others keep their history. Slots keep their order,
   // so the re-keyed lists stay sorted.
   std::vector<ContactState> kept_p;
@@ -648,33 +656,8 @@ void Simulation::spatial_sort() {
   std::vector<int> new_slot(n);
   for (std::size_t i = 0; i < n; ++i) new_slot[order[i]] = static_cast<int>(i);
 
-  BodyArrays b;
-  SphereArrays s;
-  b.first_sphere.push_back(0);
   std::vector<int> new_sphere(spheres_.size());
-  for (std::size_t i = 0; i < n; ++i) {
-    const int o = order[i];
-    b.id.push_back(bodies_.id[o]);
-    b.template_index.push_back(bodies_.template_index[o]);
-    b.position.push_back(bodies_.position[o]);
-    b.velocity.push_back(bodies_.velocity[o]);
-    b.orientation.push_back(bodies_.orientation[o]);
-    b.angular_momentum_body.push_back(bodies_.angular_momentum_body[o]);
-    b.force.push_back(bodies_.force[o]);
-    b.torque.push_back(bodies_.torque[o]);
-    b.mass.push_back(bodies_.mass[o]);
-    b.inv_inertia.push_back(bodies_.inv_inertia[o]);
-    for (int k = bodies_.first_sphere[o]; k < bodies_.first_sphere[o + 1]; ++k) {
-      new_sphere[k] = static_cast<int>(s.body.size());
-      s.body.push_back(static_cast<int>(i));
-      s.offset.push_back(spheres_.offset[k]);
-      s.radius.push_back(spheres_.radius[k]);
-      s.position.push_back(spheres_.position[k]);
-    }
-    b.first_sphere.push_back(static_cast<int>(s.body.size()));
-  }
-  bodies_ = std::move(b);
-  spheres_ = std::move(s);
+  gather_bodies(order, new_sphere);
   // Re-key the contacts to the new slots so their history carries over (a body's local sphere
   // indices stay).
   for (auto& c : pcontacts_) {
