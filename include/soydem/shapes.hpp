@@ -86,19 +86,17 @@ double yan_r6_table_formula(double a, double c);
 // User sub-sphere tables (CSV: x,y,z,r per row)
 // ---------------------------------------------------------------------------------------
 
-enum class LengthUnit { Metre, Millimetre };
-// "m" or "mm"; anything else throws Error naming `context`.
-LengthUnit parse_length_unit(const std::string& text, const std::string& context);
-double metres_per_unit(LengthUnit unit);
-// "7.6mm" or "0.0076m" -> metres; a missing or unknown unit throws Error naming `context`.
+// "7.6mm", "0.76cm" or "0.0076m" -> metres; a missing or unknown unit throws Error naming
+// `context`.
 double parse_length_with_unit(const std::string& text, const std::string& context);
 
-// Reads a table: one sphere per row "x,y,z,r" in `unit`, an optional header row, '#' starts a
+// Reads a table: one sphere per row "x,y,z,r", each number times `metres_per_unit` (the table's
+// unit: length_unit_factor, soydem/types.hpp), an optional header row, '#' starts a
 // comment, blank lines ignored. Errors name the source and line. The spheres must overlap
 // into one connected body.
 std::vector<SubSphere> parse_sphere_table(std::istream& in, const std::string& source,
-                                          LengthUnit unit);
-std::vector<SubSphere> read_sphere_table(const std::string& path, LengthUnit unit);
+                                          double metres_per_unit);
+std::vector<SubSphere> read_sphere_table(const std::string& path, double metres_per_unit);
 // A model from a user's table; L, W, T are the extents of the union along x, y, z.
 ParticleModel model_from_sphere_table(const std::vector<SubSphere>& spheres,
                                       const std::string& source);

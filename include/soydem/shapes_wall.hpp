@@ -37,8 +37,7 @@ TrianglePoint closest_point_on_triangle(const Vec3& p, const Vec3& a, const Vec3
 // ---------------------------------------------------------------------------------------
 // Units and placement of CAD meshes.
 
-// Metres per unit for "m", "mm", "cm"; anything else throws Error naming `where`.
-double length_unit_factor(const std::string& unit, const std::string& where);
+// A file's unit: length_unit_factor (soydem/types.hpp).
 
 // x_placed = rotation * (scale * x) + translation (translation in metres, after the unit).
 struct MeshTransform {

@@ -4,8 +4,10 @@
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
+#include <optional>
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace soydem {
 
@@ -30,6 +32,17 @@ class OutOfMemoryError : public Error {
  public:
   using Error::Error;
 };
+
+// The length units every input takes (configs, STL meshes, sphere tables, the command line):
+// metres per "m", "cm" or "mm"; nothing for any other text.
+inline std::optional<double> metres_per_length_unit(std::string_view unit) {
+  if (unit == "m") return 1.0;
+  if (unit == "cm") return 1e-2;
+  if (unit == "mm") return 1e-3;
+  return std::nullopt;
+}
+// The same, or an Error "<where>: unknown length unit '<unit>' (use m, cm or mm)".
+double length_unit_factor(const std::string& unit, const std::string& where);
 
 // Axis-aligned bounding box.
 struct Aabb {

@@ -199,7 +199,7 @@ void run_model(const ModelArgs& a) {
     throw Error("--spheres-csv gives the model itself: do not combine it with --model, --all or "
                 "--L/--W/--T");
   if (user_table && a.unit.empty())
-    throw Error("--spheres-csv needs --unit mm or --unit m (the unit of the table)");
+    throw Error("--spheres-csv needs --unit mm, --unit cm or --unit m (the unit of the table)");
   if (!user_table && !a.unit.empty()) throw Error("--unit applies only to --spheres-csv");
   if (a.all && !a.csv.empty()) throw Error("--csv writes one model; drop --all or --csv");
 
@@ -232,7 +232,7 @@ void run_model(const ModelArgs& a) {
   std::vector<ParticleModel> models;
   if (user_table) {
     models.push_back(model_from_sphere_table(read_sphere_table(a.spheres_csv,
-                                                               parse_length_unit(a.unit, "--unit")),
+                                                               length_unit_factor(a.unit, "--unit")),
                                              a.spheres_csv));
     models.back().variety = variety;
   } else if (a.all) {
@@ -329,7 +329,7 @@ const CommandRegistrar registrar("model", [](CLI::App& app) {
   cmd->add_option("--vtk", args->vtk, "Write the sub-spheres (seed frame, m) as a VTK .vtu file for ParaView");
   cmd->add_option("--spheres-csv", args->spheres_csv,
                   "Use a sub-sphere table (rows x,y,z,r; '#' comments) instead of a built-in model");
-  cmd->add_option("--unit", args->unit, "Unit of --spheres-csv: mm or m");
+  cmd->add_option("--unit", args->unit, "Unit of --spheres-csv: mm, cm or m");
   cmd->add_flag("--list", args->list, "List the variety presets and the model names");
   cmd->callback([args] { run_model(*args); });
 });

@@ -16,13 +16,6 @@
 
 namespace soydem {
 
-double length_unit_factor(const std::string& unit, const std::string& where) {
-  if (unit == "m") return 1.0;
-  if (unit == "mm") return 1e-3;
-  if (unit == "cm") return 1e-2;
-  throw Error(fmt::format("{}: unknown length unit '{}' (use m, cm or mm)", where, unit));
-}
-
 Quat MeshTransform::rotation_axis_angle_deg(const Vec3& axis, double degrees) {
   const double n = axis.norm();
   if (!(n > 0) || !std::isfinite(n) || !std::isfinite(degrees))

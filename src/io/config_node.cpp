@@ -215,11 +215,9 @@ double ConfigNode::as_length() const {
   double v;
   std::string unit;
   if (!split_unit(node_.Scalar(), v, unit)) fail(fmt::format("expected a length, got '{}'", node_.Scalar()));
-  double metres = 0;
-  if (unit.empty() || unit == "m") metres = v;
-  else if (unit == "mm") metres = v * 1e-3;
-  else if (unit == "cm") metres = v * 1e-2;
-  else fail(fmt::format("unknown length unit '{}' (use m, cm or mm)", unit));
+  const auto factor = unit.empty() ? std::optional<double>(1.0) : metres_per_length_unit(unit);
+  if (!factor) fail(fmt::format("unknown length unit '{}' (use m, cm or mm)", unit));
+  const double metres = v * *factor;
   record(metres);
   return metres;
 }

@@ -511,7 +511,7 @@ BodyTemplate read_template(const std::string& name, const ConfigNode& t, Scenari
     // same table: so does the config (a default of metres read a table in mm as 1000x too big).
     if (t.has("spheres_csv") && !t.has("unit"))
       t.at("spheres_csv").fail("a sphere table needs its unit: add 'unit: mm' (or m, cm) to the template");
-    const LengthUnit unit = parse_length_unit(t.string("unit", "m"), key_where(t, "unit"));
+    const double unit = length_unit_factor(t.string("unit", "m"), key_where(t, "unit"));
     std::vector<SubSphere> spheres;
     std::string source = t.where();
     if (t.has("spheres_csv")) {
@@ -524,8 +524,7 @@ BodyTemplate read_template(const std::string& name, const ConfigNode& t, Scenari
       for (const auto& row : t.at("spheres").items()) {
         if (!row.is_sequence() || row.items().size() != 4) row.fail("each sphere is [x, y, z, r]");
         const auto v = row.items();
-        const double f = metres_per_unit(unit);
-        SubSphere s{Vec3(v[0].as_number(), v[1].as_number(), v[2].as_number()) * f, v[3].as_number() * f};
+        SubSphere s{Vec3(v[0].as_number(), v[1].as_number(), v[2].as_number()) * unit, v[3].as_number() * unit};
         if (!(s.radius > 0)) v[3].fail("a sphere radius must be greater than zero");
         spheres.push_back(s);
       }

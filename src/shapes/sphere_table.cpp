@@ -13,14 +13,6 @@
 
 namespace soydem {
 
-LengthUnit parse_length_unit(const std::string& text, const std::string& context) {
-  if (text == "m") return LengthUnit::Metre;
-  if (text == "mm") return LengthUnit::Millimetre;
-  throw Error(fmt::format("{}: unknown length unit '{}' (use m or mm)", context, text));
-}
-
-double metres_per_unit(LengthUnit unit) { return unit == LengthUnit::Metre ? 1.0 : 1e-3; }
-
 namespace {
 
 std::string trim(const std::string& s) {
@@ -67,9 +59,9 @@ double parse_length_with_unit(const std::string& text, const std::string& contex
     throw Error(fmt::format("{}: '{}' needs a unit, e.g. 7.6mm or 0.0076m", context, text));
   if (!parse_number(number, value))
     throw Error(fmt::format("{}: '{}' is not a length (e.g. 7.6mm or 0.0076m)", context, text));
-  if (unit != "m" && unit != "mm")
-    throw Error(fmt::format("{}: unknown unit '{}' in '{}' (use mm or m)", context, unit, text));
-  return value * (unit == "m" ? 1.0 : 1e-3);
+  const auto metres = metres_per_length_unit(unit);
+  if (!metres) throw Error(fmt::format("{}: unknown unit '{}' in '{}' (use m, cm or mm)", context, unit, text));
+  return value * *metres;
 }
 
 int first_disconnected_sphere(const std::vector<SubSphere>& s) {
@@ -94,8 +86,8 @@ int first_disconnected_sphere(const std::vector<SubSphere>& s) {
 }
 
 std::vector<SubSphere> parse_sphere_table(std::istream& in, const std::string& source,
-                                          LengthUnit unit) {
-  const double scale = metres_per_unit(unit);
+                                          double metres_per_unit) {
+  const double scale = metres_per_unit;
   std::vector<SubSphere> spheres;
   std::vector<int> lines;
   std::string raw;
@@ -142,9 +134,9 @@ std::vector<SubSphere> parse_sphere_table(std::istream& in, const std::string& s
   return spheres;
 }
 
-std::vector<SubSphere> read_sphere_table(const std::string& path, LengthUnit unit) {
+std::vector<SubSphere> read_sphere_table(const std::string& path, double metres_per_unit) {
   std::istringstream in(io::read_whole_file(path, "sphere table"));
-  return parse_sphere_table(in, path, unit);
+  return parse_sphere_table(in, path, metres_per_unit);
 }
 
 ParticleModel model_from_sphere_table(const std::vector<SubSphere>& spheres,

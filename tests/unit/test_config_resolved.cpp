@@ -214,3 +214,24 @@ TEST(StlUnit, AMeshInMetresThatLooksLikeMillimetresIsWarnedAbout) {
   EXPECT_TRUE(warnings_with("{type: stl, file: mm.stl, unit: m, material: glass}").empty());
   EXPECT_TRUE(warnings_with("{type: stl, file: mm.stl, scale: 0.001, material: glass}").empty());
 }
+
+// A template's sphere list takes the same length units as every other input (m, cm, mm): one
+// clump written in each gives the same body.
+TEST(ResolvedConfig, SphereListsTakeMetresCentimetresAndMillimetres) {
+  auto clump = [](const std::string& unit, const std::string& spheres) {
+    std::string text = kMinimal;
+    const std::string ball = "ball: {material: glass, sphere: {radius: 10 mm}}";
+    text.replace(text.find(ball), ball.size(), "ball: {material: glass, unit: " + unit + ", spheres: " + spheres + "}");
+    const Scenario sc = load_scenario_text(text, unit + ".yaml");
+    return sc.sim->templates()[sc.sim->bodies().template_index[0]];
+  };
+  const BodyTemplate m = clump("m", "[[0, 0, 0, 0.01], [0.008, 0, 0, 0.006]]");
+  const BodyTemplate cm = clump("cm", "[[0, 0, 0, 1], [0.8, 0, 0, 0.6]]");
+  const BodyTemplate mm = clump("mm", "[[0, 0, 0, 10], [8, 0, 0, 6]]");
+  for (const BodyTemplate* t : {&cm, &mm}) {
+    EXPECT_NEAR(t->mass, m.mass, 1e-12 * m.mass);
+    EXPECT_NEAR(t->bounding_radius, m.bounding_radius, 1e-12);
+    ASSERT_EQ(t->spheres.size(), 2u);
+    EXPECT_NEAR(t->spheres[1].radius, 0.006, 1e-15);
+  }
+}

@@ -106,7 +106,7 @@ TEST(ShapesCli, CsvPngAndUserTable) {
   CliRun r = run("model --variety S-42 --model Xu-13B --csv " + csv + " --png " + png);
   ASSERT_EQ(r.status, 0) << r.out;
   EXPECT_NE(r.out.find("ASSUMED RECONSTRUCTION"), std::string::npos);
-  const auto back = read_sphere_table(csv, LengthUnit::Millimetre);
+  const auto back = read_sphere_table(csv, 1e-3);
   const auto model = build_model("xu-13", find_variety("S-42").size);
   ASSERT_EQ(back.size(), model.spheres.size());
   EXPECT_NEAR(back[4].center.y(), model.spheres[4].center.y(), 1e-9);

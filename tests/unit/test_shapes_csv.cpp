@@ -11,7 +11,7 @@ using namespace soydem;
 
 namespace {
 
-std::vector<SubSphere> parse(const std::string& text, LengthUnit unit = LengthUnit::Millimetre) {
+std::vector<SubSphere> parse(const std::string& text, double unit = 1e-3) {
   std::istringstream in(text);
   return parse_sphere_table(in, "seed.csv", unit);
 }
@@ -33,8 +33,11 @@ TEST(ShapesCsv, ParsesHeaderCommentsAndUnits) {
   ASSERT_EQ(s.size(), 2u);
   EXPECT_DOUBLE_EQ(s[0].radius, 2.5e-3);
   EXPECT_DOUBLE_EQ(s[1].center.x(), 1.5e-3);
-  const auto m = parse("0,0,0,0.0025\n0.0015,0,0,0.002\n", LengthUnit::Metre);
+  const auto m = parse("0,0,0,0.0025\n0.0015,0,0,0.002\n", length_unit_factor("m", "test"));
   EXPECT_DOUBLE_EQ(m[1].radius, 2e-3);
+  const auto cm = parse("0,0,0,0.25\n0.15,0,0,0.2\n", length_unit_factor("cm", "test"));
+  EXPECT_DOUBLE_EQ(cm[1].radius, 2e-3);
+  EXPECT_DOUBLE_EQ(cm[1].center.x(), 1.5e-3);
   const auto no_header = parse("0,0,0,1\n");
   EXPECT_EQ(no_header.size(), 1u);
 }
@@ -73,7 +76,7 @@ TEST(ShapesCsv, ErrorsNameFileAndLine) {
 
 TEST(ShapesCsv, MissingFileIsAnError) {
   try {
-    read_sphere_table("/nonexistent/seed.csv", LengthUnit::Millimetre);
+    read_sphere_table("/nonexistent/seed.csv", 1e-3);
     FAIL();
   } catch (const Error& e) {
     const std::string m = e.what();
@@ -87,7 +90,7 @@ TEST(ShapesCsv, RoundTripInMillimetres) {
   const auto model = build_model("yan-13", find_variety("S-42").size);
   const std::string path = ::testing::TempDir() + "/soydem_yan13.csv";
   write_sphere_table_mm(model.spheres, path);
-  const auto back = read_sphere_table(path, LengthUnit::Millimetre);
+  const auto back = read_sphere_table(path, 1e-3);
   ASSERT_EQ(back.size(), model.spheres.size());
   for (std::size_t i = 0; i < back.size(); ++i) {
     EXPECT_NEAR(back[i].radius, model.spheres[i].radius, 1e-9);
@@ -105,7 +108,8 @@ TEST(ShapesCsv, LengthsNeedUnits) {
   EXPECT_DOUBLE_EQ(parse_length_with_unit("7.6mm", "--L"), 7.6e-3);
   EXPECT_DOUBLE_EQ(parse_length_with_unit("0.0076m", "--L"), 0.0076);
   EXPECT_DOUBLE_EQ(parse_length_with_unit(" 7.6 mm", "--L"), 7.6e-3);
-  for (const char* bad : {"7.6", "7.6cm", "mm", "abcmm", ""}) {
+  EXPECT_DOUBLE_EQ(parse_length_with_unit("0.76cm", "--L"), 7.6e-3);
+  for (const char* bad : {"7.6", "7.6in", "mm", "abcmm", ""}) {
     try {
       parse_length_with_unit(bad, "--L");
       FAIL() << bad;
@@ -113,5 +117,11 @@ TEST(ShapesCsv, LengthsNeedUnits) {
       EXPECT_NE(std::string(e.what()).find("--L"), std::string::npos);
     }
   }
-  EXPECT_THROW(parse_length_unit("inch", "--unit"), Error);
+  // Every reader of a unit takes the same three (configs, STL meshes, sphere tables, options).
+  try {
+    length_unit_factor("inch", "--unit");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_STREQ(e.what(), "--unit: unknown length unit 'inch' (use m, cm or mm)");
+  }
 }
