@@ -4,6 +4,7 @@
 
 #include "soydem/factory.hpp"
 #include "soydem/io/csv.hpp"
+#include "soydem/io/file_input.hpp"
 #include "soydem/io/file_output.hpp"
 #include "soydem/io/render.hpp"
 #include "soydem/io/vtk.hpp"
@@ -22,7 +23,6 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <fstream>
 #include <memory>
 #include <new>
 #include <optional>
@@ -160,16 +160,20 @@ class SeriesCsv {
         from = p;
         break;
       }
-    if (from.empty())
-      throw Error(fmt::format("cannot resume: '{}' is missing or shorter than the checkpoint records ({} bytes)",
-                              path_.string(), *resume_bytes));
-    {
-      std::ifstream in(from, std::ios::binary);
-      std::string first(head.size(), '\0');
-      in.read(first.data(), static_cast<std::streamsize>(first.size()));
-      if (!in || first != head)
-        throw Error(fmt::format("cannot resume: '{}' does not start with the expected header", from.string()));
+    // Read as the scenario's files are (io::read_file_start: only the header, the file may be
+    // large), so that a missing, unreadable or non-regular file is named with the reason; a pipe
+    // is refused before it is opened (opening one would wait for a writer).
+    const io::FileReadLimits regular{true, 0, {}};
+    const std::string what = "cannot resume: CSV file";
+    if (from.empty()) {
+      // Why neither will do: said of the finished file, or of the .partial when only it is there.
+      const fs::path& p = fs::exists(partial_, ec) && !fs::exists(path_, ec) ? partial_ : path_;
+      io::read_file_start(p.string(), what, 0, regular);
+      throw Error(fmt::format("{} '{}': {} bytes, shorter than the {} bytes the checkpoint records", what, p.string(),
+                              fs::file_size(p, ec), *resume_bytes));
     }
+    if (io::read_file_start(from.string(), what, head.size(), regular) != head)
+      throw Error(fmt::format("{} '{}': does not start with the expected header", what, from.string()));
     fs::resize_file(from, *resume_bytes, ec);
     if (ec) throw Error(fmt::format("cannot resume: cannot shorten '{}': {}", from.string(), ec.message()));
     if (from == path_) {
@@ -386,11 +390,15 @@ CheckpointFile read_checkpoint(const std::string& path_in) {
   fs::path path(path_in);
   if (fs::is_directory(path, ec)) path /= "checkpoint.bin";
   const std::string name = path.string();
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(fmt::format("checkpoint '{}': cannot open the file (no checkpoint was written there?)", name));
-  std::stringstream ss;
-  ss << in.rdbuf();
-  const std::string data = ss.str();
+  // Read as the scenario's own files are (io::read_whole_file): a missing or unreadable file, a
+  // directory or a device (which a stream would read for ever) is named with the reason.
+  std::string data;
+  try {
+    data = io::read_whole_file(name, "checkpoint");
+  } catch (const Error& e) {
+    if (path.string() == path_in || fs::exists(path, ec)) throw;
+    throw Error(fmt::format("{} (no checkpoint was written in '{}'?)", e.what(), path_in));
+  }
   const std::size_t head = 8 + 4 + 8 + 8;
   if (data.size() < head + 8 || std::memcmp(data.data(), kCheckpointMagic, 8) != 0)
     throw Error(fmt::format("checkpoint '{}': not a soydem checkpoint (wrong magic or too short)", name));

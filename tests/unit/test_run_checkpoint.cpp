@@ -11,6 +11,7 @@
 #include <cerrno>
 #include <chrono>
 #include <csignal>
+#include <functional>
 #include <cstring>
 #include <thread>
 
@@ -506,6 +507,119 @@ TEST_F(CheckpointDamage, MissingCheckpointIsNamed) {
   } catch (const Error& e) {
     EXPECT_NE(std::string(e.what()).find("checkpoint.bin"), std::string::npos) << e.what();
   }
+}
+
+// The checkpoint reader opened its file its own way: a missing file said "cannot open the file"
+// without the reason, and a directory in its place said "not a soydem checkpoint" (read as
+// empty). It now reads through io::read_whole_file, as the scenario, STL and sphere-table readers
+// do, and says it the same way.
+TEST_F(CheckpointDamage, ACheckpointThatIsNoFileIsNamedWithTheReason) {
+  const std::string ck = (dir_ / "checkpoint.bin").string();
+  fs::remove(ck);
+  auto error_of = [](const std::string& path) {
+    try {
+      read_checkpoint(path);
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  std::string m = error_of(ck);
+  EXPECT_NE(m.find("checkpoint '" + ck + "': cannot open it: No such file or directory"), std::string::npos) << m;
+  // Named by its folder (as soydem run --resume DIR does): the file in it, and a hint.
+  m = error_of(dir_.string());
+  EXPECT_NE(m.find("checkpoint '" + ck + "': cannot open it: No such file or directory (no checkpoint was written in '" +
+                   dir_.string() + "'?)"),
+            std::string::npos)
+      << m;
+  // A directory where the run's folder should hold the file.
+  fs::create_directory(ck);
+  m = error_of(dir_.string());
+  EXPECT_NE(m.find("checkpoint '" + ck + "': is a directory"), std::string::npos) << m;
+  fs::remove(ck);
+}
+
+// A device would be read for ever (/dev/zero: until memory runs out); refused before reading.
+TEST(RunCheckpointFiles, ADeviceIsRefusedBeforeItIsRead) {
+  try {
+    read_checkpoint("/dev/zero");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("checkpoint '/dev/zero': is a device, not a regular file"), std::string::npos)
+        << e.what();
+  }
+}
+
+// The CSV series a resume continues: a missing one, a directory or a pipe in its place said
+// "is missing or shorter than the checkpoint records", whatever the reason. They are now named
+// the way io::read_whole_file names the scenario's files, and a short file with its size.
+class ResumeCsv : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    run_ = runtest::temp_dir("ck_csv_run");
+    Scenario sc = load_scenario_text(runtest::pile_scenario(0.01, "  trajectories: 0.004\n"), "pile.yaml");
+    RunOptions o;
+    o.out_dir = run_.string();
+    o.quiet = true;
+    o.checkpoint_every = 0.005;
+    Runner r(sc, o);
+    r.run();
+    ASSERT_TRUE(fs::exists(run_ / "checkpoint.bin"));
+    ASSERT_TRUE(fs::exists(run_ / "trajectories.csv"));
+  }
+  // A copy of the finished run with trajectories.csv changed by `change`: what resuming it says.
+  std::string resume_error(const std::string& name, const std::function<void(const fs::path&)>& change) {
+    const fs::path dir = last_dir_ = runtest::temp_dir("ck_csv_" + name);
+    fs::remove_all(dir);
+    fs::copy(run_, dir, fs::copy_options::recursive);
+    change(dir / "trajectories.csv");
+    Scenario sc = load_scenario_text(runtest::pile_scenario(0.01, "  trajectories: 0.004\n"), "pile.yaml");
+    Runner r(sc, RunOptions{dir.string(), true});
+    try {
+      r.resume(dir.string());
+      r.run();
+    } catch (const Error& e) {
+      return e.what();
+    }
+    return "";
+  }
+  fs::path run_, last_dir_;
+};
+
+TEST_F(ResumeCsv, AnIntactFileIsContinued) {
+  EXPECT_EQ(resume_error("intact", [](const fs::path&) {}), "");
+}
+
+TEST_F(ResumeCsv, AFileThatIsNoneOrShortIsNamedWithTheReason) {
+  // The message of the last resume_error: the file named and the problem.
+  auto expect_said = [&](const std::string& m, const std::string& problem) {
+    const std::string want = "cannot resume: CSV file '" + (last_dir_ / "trajectories.csv").string() + "': " + problem;
+    EXPECT_NE(m.find(want), std::string::npos) << m << "\n  wanted: " << want;
+  };
+  expect_said(resume_error("missing", [](const fs::path& p) { fs::remove(p); }),
+              "cannot open it: No such file or directory");
+  expect_said(resume_error("directory",
+                           [](const fs::path& p) {
+                             fs::remove(p);
+                             fs::create_directory(p);
+                           }),
+              "is a directory");
+  expect_said(resume_error("pipe",
+                           [](const fs::path& p) {
+                             fs::remove(p);
+                             ASSERT_EQ(::mkfifo(p.c_str(), 0600), 0) << std::strerror(errno);
+                           }),
+              "is a pipe or socket, not a regular file");
+  const std::size_t full = runtest::read_text(run_ / "trajectories.csv").size();
+  expect_said(resume_error("short", [](const fs::path& p) { fs::resize_file(p, 10); }),
+              fmt::format("10 bytes, shorter than the {} bytes the checkpoint records", full));
+  expect_said(resume_error("header",
+                           [](const fs::path& p) {
+                             std::string t = runtest::read_text(p);
+                             t[0] = 'T';
+                             runtest::write_text(p, t);
+                           }),
+              "does not start with the expected header");
 }
 
 // One particle of the template `particle` (a YAML map) 4 mm above the floor mesh floor.stl,

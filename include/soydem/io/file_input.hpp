@@ -1,6 +1,7 @@
 // Whole-file input shared by the readers of the files a scenario is built from (the scenario
-// itself, STL meshes, sphere tables): each file is read once, so that the bytes parsed are the
-// bytes hashed for checkpoints, and every reader names the file and the problem the same way.
+// itself, STL meshes, sphere tables) and of the files a resume reads (the checkpoint, the CSV
+// series it continues): each file is read once, so that the bytes parsed are the bytes hashed
+// for checkpoints, and every reader names the file and the problem the same way.
 #pragma once
 
 #include "soydem/types.hpp"
@@ -26,5 +27,12 @@ struct FileReadLimits {
 // max_bytes, "cannot open it: <the system's reason>" (No such file or directory, Permission
 // denied), "read error: <reason>".
 std::string read_whole_file(const std::string& path, const std::string& what, const FileReadLimits& limits = {});
+
+// The first `bytes` bytes of the file at `path` (all of it when it is shorter; 0: none, only the
+// checks and the open), for a header checked before a file is continued (a CSV series after a
+// resume, which may be gigabytes). The same checks, refusals and messages as read_whole_file;
+// limits.max_bytes is not applied (the file is not read whole).
+std::string read_file_start(const std::string& path, const std::string& what, std::size_t bytes,
+                            const FileReadLimits& limits = {});
 
 }  // namespace soydem::io
