@@ -688,7 +688,9 @@ void Runner::stop_on_blowup(const std::string& message) {
 }
 
 namespace {
-// How a body is named in the config: a listed particle by its key, any other by its id.
+// How a body is named in the config: a listed particle by its key, any other by its id. Every
+// start check names particles this way (overlapping each other, inside or behind a wall,
+// coincident, too fast).
 std::string body_name(const Scenario& sc, std::int64_t id) {
   const auto it = sc.resolved.find("particles");
   if (id >= 0 && it != sc.resolved.end() && it->is_array() && static_cast<std::size_t>(id) < it->size())
@@ -795,10 +797,10 @@ void Runner::check_initial_overlaps() const {
       report(fmt::format(
           "{}: {} pair(s) of particles overlap at the start by more than {:.0f} % of the smaller radius (sphere "
           "radius, or an ellipsoid's smallest semi-axis); the worst: "
-          "bodies {} at ({:.4g}, {:.4g}, {:.4g}) m and {} at ({:.4g}, {:.4g}, {:.4g}) m overlap by {:.0f} %. They would "
+          "{} at ({:.4g}, {:.4g}, {:.4g}) m and {} at ({:.4g}, {:.4g}, {:.4g}) m overlap by {:.0f} %. They would "
           "fly apart (the run would blow up)",
-          sc_.source, count, 100 * opt_.max_initial_overlap, b.id[worst_c->body_a], xa.x(), xa.y(), xa.z(),
-          b.id[worst_c->body_b], xb.x(), xb.y(), xb.z(), 100 * worst),
+          sc_.source, count, 100 * opt_.max_initial_overlap, body_name(sc_, b.id[worst_c->body_a]), xa.x(), xa.y(),
+          xa.z(), body_name(sc_, b.id[worst_c->body_b]), xb.x(), xb.y(), xb.z(), 100 * worst),
           "Move them apart");
     }
   }

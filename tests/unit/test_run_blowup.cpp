@@ -94,8 +94,33 @@ TEST(RunBlowUp, OverlappingStartIsRefusedWithAClearMessage) {
     const std::string m = e.what();
     EXPECT_NE(m.find("balls.yaml"), std::string::npos) << m;
     EXPECT_NE(m.find("overlap at the start"), std::string::npos) << m;
-    EXPECT_NE(m.find("bodies 0 at (0, 0, 0) m and 1 at (0.008, 0, 0) m overlap by 40 %"), std::string::npos) << m;
+    EXPECT_NE(m.find("the worst: 'particles.0' (body 0) at (0, 0, 0) m and 'particles.1' (body 1) at (0.008, 0, 0) m "
+                     "overlap by 40 %"),
+              std::string::npos)
+        << m;
     EXPECT_NE(m.find("allow_initial_overlap"), std::string::npos) << m;
+  }
+  EXPECT_EQ(sc.sim->step_count(), 0);
+}
+
+// The overlapping pair was named "bodies 1 and 2" (engine ids), while the wall check names the
+// config's keys ('particles.1'); both now name the particles as the config lists them.
+TEST(RunBlowUp, OverlappingParticlesAreNamedByTheirConfigKeys) {
+  const fs::path dir = runtest::temp_dir("blowup_overlap_keys");
+  // particles.0 apart; particles.1 and particles.2 7 mm apart with r = 5 mm: 3 mm = 60 %.
+  Scenario sc = load_scenario_text(
+      two_balls(0.02, 2e10) + "  - {template: ball, position: [0.027, 0, 0]}\n", "balls.yaml");
+  Runner r(sc, RunOptions{dir.string(), true});
+  try {
+    r.run();
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("balls.yaml: 1 pair(s) of particles overlap at the start"), std::string::npos) << m;
+    EXPECT_NE(m.find("the worst: 'particles.1' (body 1) at (0.02, 0, 0) m and 'particles.2' (body 2) at (0.027, 0, 0) "
+                     "m overlap by 60 %"),
+              std::string::npos)
+        << m;
   }
   EXPECT_EQ(sc.sim->step_count(), 0);
 }
