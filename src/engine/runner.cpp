@@ -779,13 +779,17 @@ void Runner::check_initial_overlaps() const {
     warn(fmt::format("{} (allowed by allow_initial_overlap)", what));
   };
   {
+    // Counted per pair of particles, not per pair of sub-spheres (two clumps may touch with
+    // several): each pair's contacts are contiguous in the list (key order: body a, body b).
     std::size_t count = 0;
     double worst = 0;
     const ParticleContact* worst_c = nullptr;
+    std::pair<int, int> last_pair{-1, -1};
     for (const auto& c : sim.particle_contacts()) {
       const double f = c.overlap / overlap_scale(sim, c);
       if (f <= opt_.max_initial_overlap) continue;
-      ++count;
+      if (std::pair{c.body_a, c.body_b} != last_pair) ++count;
+      last_pair = {c.body_a, c.body_b};
       if (f > worst) {
         worst = f;
         worst_c = &c;

@@ -125,6 +125,35 @@ TEST(RunBlowUp, OverlappingParticlesAreNamedByTheirConfigKeys) {
   EXPECT_EQ(sc.sim->step_count(), 0);
 }
 
+// Two clumps that overlap with several of their sub-spheres are one pair of particles: the count
+// was of sub-sphere pairs ("4 pair(s) of particles" for these two).
+TEST(RunBlowUp, OverlappingClumpsAreCountedAsOnePair) {
+  const fs::path dir = runtest::temp_dir("blowup_overlap_clumps");
+  // Two beans (spheres of 4 and 3.5 mm at x = -2 and +2 mm) 5 mm apart in y: all four
+  // sub-sphere pairs overlap (3, 2 and twice 1.1 mm).
+  Scenario sc = load_scenario_text(R"(simulation: {duration: 0.01, gravity: [0, 0, 0]}
+materials:
+  hard: {density: 1000, youngs_modulus: 2.0e10, poisson_ratio: 0.3}
+interactions:
+  - {materials: [hard, hard], restitution: 0.9, friction: 0.3}
+templates:
+  bean: {material: hard, spheres: [[-0.002, 0, 0, 0.004], [0.002, 0, 0, 0.0035]]}
+particles:
+  - {template: bean, position: [0, 0, 0]}
+  - {template: bean, position: [0, 0.005, 0]}
+)",
+                                   "beans.yaml");
+  Runner r(sc, RunOptions{dir.string(), true});
+  try {
+    r.run();
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("beans.yaml: 1 pair(s) of particles overlap at the start"), std::string::npos) << m;
+    EXPECT_GE(sc.sim->particle_contacts().size(), 4u);
+  }
+}
+
 // Two (or three) spheres at the same point: the contact code skips a pair at distance 0, so they
 // passed the start check and fell through each other (exit 0). Refused, naming the particles,
 // even when overlaps are allowed.
