@@ -194,7 +194,12 @@ struct SweepPoint {
   double result = 0;       // the rig's metric; meaningless when failed()
   nlohmann::json details;  // the rig's JSON result (null when failed())
   std::string error;       // why the point's run failed (its soydem::Error); empty: it ran
+  // The result is what the rig measures (piling: both slopes straight lines, PilingResult::
+  // reliable; screening: always). An unreliable result is kept and shown, but it is no point
+  // of "stable from": neither its reference (the last result) nor a stable value.
+  bool reliable = true;
   bool failed() const { return !error.empty(); }
+  bool counts_for_stability() const { return !failed() && reliable; }
 };
 
 struct SweepResult {
@@ -202,8 +207,10 @@ struct SweepResult {
   std::vector<SweepPoint> points;  // every value, failed ones included, in the order given
   double tolerance = 0;
   std::optional<double> stable_from;  // first value from which every result is within
-                                      // tolerance of the last one (over the points that ran)
+                                      // tolerance of the last one (over the points that ran
+                                      // with a reliable result: counts_for_stability())
   std::size_t failed() const;         // how many points failed
+  std::size_t unreliable() const;     // how many ran with an unreliable result
   nlohmann::json to_json() const;
 };
 
@@ -222,10 +229,11 @@ std::size_t stable_from_index(const std::vector<double>& results, double toleran
 // std::bad_alloc) stops it. `run_point` replaces the rig run (tests); empty: the rig.
 SweepResult run_sweep(const std::string& rig, const RigCommon& c, const RigParams& base, const std::string& param,
                       const std::vector<double>& values, double tolerance, const SweepPointRun& run_point = {});
-// Columns: the value, the metric, and `error` (empty for a point that ran; a failed point's
-// metric cell is empty).
+// Columns: the value, the metric, `error` (empty for a point that ran; a failed point's
+// metric cell is empty) and `reliable` (true / false; empty for a failed point).
 void write_sweep_csv(const SweepResult& r, const std::string& path);
-// The points that ran as a curve; failed values as red crosses on the x axis.
+// The points that ran as a curve (an unreliable one as a hollow orange circle, off the curve);
+// failed values as red crosses on the x axis.
 void write_sweep_plot(const SweepResult& r, const std::string& path);
 
 }  // namespace soydem::rigs

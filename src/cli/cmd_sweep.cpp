@@ -53,11 +53,17 @@ void print_table(const rigs::SweepResult& r, const std::string& base) {
   fmt::print("  {:>12}  {:>14}\n", r.param + (u.empty() ? "" : " [" + u + "]"), r.metric);
   for (const auto& pt : r.points) {
     if (pt.failed()) fmt::print("  {:12.4g}  {:>14}\n", pt.value * shown, "failed");
-    else fmt::print("  {:12.4g}  {:14.3f}\n", pt.value * shown, pt.result);
+    else fmt::print("  {:12.4g}  {:14.3f}{}\n", pt.value * shown, pt.result, pt.reliable ? "" : "  unreliable");
   }
+  const char* over = r.unreliable() > 0 ? " reliable" : "";
   if (r.stable_from)
-    fmt::print("  stable from {:g}{} (all later results within {:g} of the last{})\n", *r.stable_from * shown,
-               u.empty() ? "" : " " + u, r.tolerance, r.failed() > 0 ? " that ran" : "");
+    fmt::print("  stable from {:g}{} (all later{} results within {:g} of the last{})\n", *r.stable_from * shown,
+               u.empty() ? "" : " " + u, over, r.tolerance, r.failed() > 0 ? " that ran" : "");
+  // How the points without a result that counts were treated (docs/sweeps.md).
+  if (r.unreliable() > 0)
+    fmt::print("  {} unreliable point{} (the rig's warnings above) left out of 'stable from'{}\n", r.unreliable(),
+               r.unreliable() == 1 ? "" : "s",
+               r.stable_from ? "" : ": fewer than two points with a reliable result, no 'stable from'");
   fmt::print("  wrote {}.csv, {}.png, {}.json\n", base, base, base);
 }
 

@@ -28,6 +28,11 @@ std::size_t SweepResult::failed() const {
       std::count_if(points.begin(), points.end(), [](const SweepPoint& p) { return p.failed(); }));
 }
 
+std::size_t SweepResult::unreliable() const {
+  return static_cast<std::size_t>(std::count_if(points.begin(), points.end(),
+                                                [](const SweepPoint& p) { return !p.failed() && !p.reliable; }));
+}
+
 nlohmann::json SweepResult::to_json() const {
   nlohmann::json j;
   j["rig"] = rig;
@@ -37,10 +42,12 @@ nlohmann::json SweepResult::to_json() const {
   j["tolerance"] = tolerance;
   j["stable_from"] = stable_from ? nlohmann::json(*stable_from) : nlohmann::json(nullptr);
   j["failed"] = failed();
+  j["unreliable"] = unreliable();
   nlohmann::json pts = nlohmann::json::array();
   for (const auto& p : points)
     pts.push_back({{"value", p.value},
                    {"result", p.failed() ? nlohmann::json(nullptr) : nlohmann::json(p.result)},
+                   {"reliable", p.failed() ? nlohmann::json(nullptr) : nlohmann::json(p.reliable)},
                    {"details", p.details},
                    {"error", p.failed() ? nlohmann::json(p.error) : nlohmann::json(nullptr)}});
   j["points"] = pts;
@@ -59,6 +66,7 @@ SweepPoint run_rig_point(const std::string& rig, const RigCommon& c, const RigPa
   } else {
     const PilingResult s = run_piling(c, p);
     pt.result = s.angle_mean_deg;
+    pt.reliable = s.reliable;
     pt.details = s.to_json(c);
     pt.details.erase("fit");
     for (const auto& w : s.warnings) fmt::print(stderr, "warning: sweep {}: {}\n", label, w);
@@ -123,9 +131,12 @@ SweepResult run_sweep(const std::string& rig, const RigCommon& c, const RigParam
     else if (!c.quiet) fmt::print(stderr, "sweep {}: {} = {:.3f}\n", named(values[i]), r.metric, pt.result);
     r.points.push_back(std::move(pt));
   }
+  // "Stable from" over the points with a reliable result: an angle that is no piling angle says
+  // nothing about where the piling angle stops changing (it used to count, and could be named
+  // as the value from which the sweep is stable, or be the last result the band is around).
   std::vector<double> res, ran;
   for (const auto& p : r.points)
-    if (!p.failed()) {
+    if (p.counts_for_stability()) {
       res.push_back(p.result);
       ran.push_back(p.value);
     }
@@ -134,10 +145,10 @@ SweepResult run_sweep(const std::string& rig, const RigCommon& c, const RigParam
 }
 
 void write_sweep_csv(const SweepResult& r, const std::string& path) {
-  io::CsvWriter w(path, {r.param + (r.unit == "1" ? "" : " [" + r.unit + "]"), r.metric, "error"});
+  io::CsvWriter w(path, {r.param + (r.unit == "1" ? "" : " [" + r.unit + "]"), r.metric, "error", "reliable"});
   for (const auto& p : r.points) {
-    if (p.failed()) w.row({p.value, std::string(), p.error});
-    else w.row({p.value, p.result, std::string()});
+    if (p.failed()) w.row({p.value, std::string(), p.error, std::string()});
+    else w.row({p.value, p.result, std::string(), p.reliable ? "true" : "false"});
   }
   w.finish();
 }
@@ -152,9 +163,11 @@ void write_sweep_plot(const SweepResult& r, const std::string& path) {
   const int W = 900, H = 560, left = 90, right = 30, top = 60, bottom = 80;
   cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
   const auto [shown_scale, unit] = shown_unit(r.unit);  // lengths drawn in mm
-  std::vector<const SweepPoint*> ran;
+  std::vector<const SweepPoint*> ran, stable;  // every point with a result; those with a reliable one
   for (const auto& p : r.points)
     if (!p.failed()) ran.push_back(&p);
+  for (const auto& p : r.points)
+    if (p.counts_for_stability()) stable.push_back(&p);
   // The x axis spans every value (failed ones too), the y axis the results of the points that ran.
   double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
   for (const auto& p : r.points) {
@@ -167,20 +180,23 @@ void write_sweep_plot(const SweepResult& r, const std::string& path) {
   }
   if (r.points.empty()) { x0 = 0; x1 = 1; }
   if (x1 - x0 < 1e-12) { x0 -= 1; x1 += 1; }
-  const double last = ran.empty() ? 0.0 : ran.back()->result;
+  // The band is around the last reliable result (the reference of "stable from").
+  const double last = stable.empty() ? 0.0 : stable.back()->result;
   if (ran.empty()) { y0 = 0; y1 = 1; }
   else {
-    y0 = std::min(y0, last - r.tolerance);
-    y1 = std::max(y1, last + r.tolerance);
+    const double ref = stable.empty() ? ran.back()->result : last;  // a tolerance's height at least
+    y0 = std::min(y0, ref - r.tolerance);
+    y1 = std::max(y1, ref + r.tolerance);
   }
   const double ypad = 0.1 * (y1 - y0 + 1e-9);
   y0 -= ypad;
   y1 += ypad;
   auto px = [&](double x) { return left + (x - x0) / (x1 - x0) * (W - left - right); };
   auto py = [&](double y) { return H - bottom - (y - y0) / (y1 - y0) * (H - top - bottom); };
-  const cv::Scalar black(0, 0, 0), grey(200, 200, 200), blue(180, 90, 30), green(60, 160, 60), red(40, 40, 220);
-  // Tolerance band around the last result.
-  if (!ran.empty())
+  const cv::Scalar black(0, 0, 0), grey(200, 200, 200), blue(180, 90, 30), green(60, 160, 60), red(40, 40, 220),
+      orange(0, 140, 255);
+  // Tolerance band around the last reliable result.
+  if (!stable.empty())
     cv::rectangle(img, cv::Point(left, static_cast<int>(py(last + r.tolerance))),
                   cv::Point(W - right, static_cast<int>(py(last - r.tolerance))), cv::Scalar(225, 240, 225),
                   cv::FILLED);
@@ -200,11 +216,16 @@ void write_sweep_plot(const SweepResult& r, const std::string& path) {
     const int xx = static_cast<int>(px(*r.stable_from * shown_scale));
     cv::line(img, cv::Point(xx, top), cv::Point(xx, H - bottom), green, 2, cv::LINE_AA);
   }
+  // The curve through the reliable results; an unreliable one is a hollow orange circle off it.
+  auto at = [&](const SweepPoint& p) {
+    return cv::Point(static_cast<int>(px(p.value * shown_scale)), static_cast<int>(py(p.result)));
+  };
   std::vector<cv::Point> pts;
-  for (const SweepPoint* p : ran)
-    pts.emplace_back(static_cast<int>(px(p->value * shown_scale)), static_cast<int>(py(p->result)));
+  for (const SweepPoint* p : stable) pts.push_back(at(*p));
   if (pts.size() >= 2) cv::polylines(img, pts, false, blue, 2, cv::LINE_AA);
   for (const auto& q : pts) cv::circle(img, q, 5, blue, cv::FILLED, cv::LINE_AA);
+  for (const SweepPoint* p : ran)
+    if (!p->reliable) cv::circle(img, at(*p), 6, orange, 2, cv::LINE_AA);
   // A failed point has no result: a red cross on the x axis at its value.
   for (const auto& p : r.points) {
     if (!p.failed()) continue;
@@ -218,11 +239,15 @@ void write_sweep_plot(const SweepResult& r, const std::string& path) {
                                               unit.empty() ? "" : " " + unit, r.tolerance)
                                 : std::string());
   cv::putText(img, title, cv::Point(left, 30), cv::FONT_HERSHEY_SIMPLEX, 0.6, black, 1, cv::LINE_AA);
+  std::string notes;
   if (r.failed() > 0)
-    cv::putText(img,
-                ran.empty() ? fmt::format("every point failed ({}): no result to plot", r.failed())
-                            : fmt::format("x: {} of {} points failed (no result)", r.failed(), r.points.size()),
-                cv::Point(left, 50), cv::FONT_HERSHEY_SIMPLEX, 0.5, red, 1, cv::LINE_AA);
+    notes = ran.empty() ? fmt::format("every point failed ({}): no result to plot", r.failed())
+                        : fmt::format("x: {} of {} points failed (no result)", r.failed(), r.points.size());
+  if (r.unreliable() > 0)
+    notes += fmt::format("{}o: {} unreliable (not in 'stable from')", notes.empty() ? "" : "   ", r.unreliable());
+  if (!notes.empty())
+    cv::putText(img, notes, cv::Point(left, 50), cv::FONT_HERSHEY_SIMPLEX, 0.5, r.failed() > 0 ? red : orange, 1,
+                cv::LINE_AA);
   cv::putText(img, r.param + (unit.empty() ? "" : " [" + unit + "]"), cv::Point(W / 2 - 60, H - 25),
               cv::FONT_HERSHEY_SIMPLEX, 0.55, black, 1, cv::LINE_AA);
   if (!cv::imwrite(path, img)) throw Error(fmt::format("sweep: cannot write '{}'", path));

@@ -83,11 +83,18 @@ TEST_F(RigsCli, PilingSweepGoesOnAfterAPointWithoutAnAngle) {
   EXPECT_TRUE(j["points"][1]["error"].is_null());
   EXPECT_TRUE(j["points"][1]["result"].is_number());
   EXPECT_EQ(j["points"][1]["details"]["particles"], 5);
+  // Five seeds give no straight slopes: the point is kept, marked, and not counted as stable.
+  EXPECT_EQ(j["points"][1]["reliable"], false);
+  EXPECT_EQ(j["unreliable"], 1);
+  EXPECT_NE(r.output.find("  unreliable\n"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("1 unreliable point (the rig's warnings above) left out of 'stable from'"),
+            std::string::npos)
+      << r.output;
   // The failed point's own run is kept (its summary.json, as a single piling run keeps it).
   EXPECT_TRUE(fs::exists(dir_ / "particles_00" / "summary.json"));
   EXPECT_TRUE(fs::exists(dir_ / "particles_01" / "summary.json"));
   const std::string csv = runtest::read_text(dir_ / "sweep_piling_particles.csv");
-  EXPECT_EQ(csv.rfind("particles,angle_mean_deg,error\n1,,\"piling rig: no piling angle", 0), 0u) << csv;
+  EXPECT_EQ(csv.rfind("particles,angle_mean_deg,error,reliable\n1,,\"piling rig: no piling angle", 0), 0u) << csv;
   EXPECT_TRUE(fs::exists(dir_ / "sweep_piling_particles.png"));
 }
 

@@ -12,7 +12,9 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <new>
+#include <tuple>
 
 using namespace soydem;
 using namespace soydem::rigs;
@@ -152,10 +154,10 @@ TEST(RigsConfig, SweepGoesOnAfterAFailedPointAndKeepsItsError) {
   std::vector<std::string> lines;
   for (std::string l; std::getline(in, l);) lines.push_back(l);
   ASSERT_EQ(lines.size(), 5u);
-  EXPECT_EQ(lines[0], "incline [deg],passing_percent,error");
-  EXPECT_EQ(lines[1], "5,35,");
-  EXPECT_EQ(lines[2], "7,,piling rig: no piling angle: the front view holds no pile");
-  EXPECT_EQ(lines[4], "11,29.5,");
+  EXPECT_EQ(lines[0], "incline [deg],passing_percent,error,reliable");
+  EXPECT_EQ(lines[1], "5,35,,true");
+  EXPECT_EQ(lines[2], "7,,piling rig: no piling angle: the front view holds no pile,");
+  EXPECT_EQ(lines[4], "11,29.5,,true");
   // The plot: the points that ran, the failed one marked; and a sweep whose every point failed
   // is drawn too (it threw "sweep plot: no points" for an empty sweep).
   write_sweep_plot(r, (dir / "s.png").string());
@@ -167,6 +169,57 @@ TEST(RigsConfig, SweepGoesOnAfterAFailedPointAndKeepsItsError) {
   write_sweep_plot(none, (dir / "none.png").string());
   EXPECT_TRUE(fs::exists(dir / "none.png"));
   fs::remove_all(dir);
+}
+
+// A piling angle flagged unreliable (a slope whose fit has R^2 below --min-r2) is no piling
+// angle: it counted in "stable from" and could be named as the value from which the sweep is
+// stable, or be the last result the band is drawn around. It is kept and shown, and left out.
+TEST(RigsConfig, AnUnreliableAngleIsNoPointOfStableFrom) {
+  namespace fs = std::filesystem;
+  RigCommon c;
+  c.quick = true;
+  const RigParams piling = piling_params("J-17", true);
+  // particles -> (angle, reliable)
+  auto sweep = [&](const std::map<double, std::pair<double, bool>>& angles, const std::vector<double>& values) {
+    return run_sweep("piling", c, piling, "particles", values, 1.0, [&](const RigCommon&, const RigParams& p) {
+      SweepPoint pt;
+      std::tie(pt.result, pt.reliable) = angles.at(p.get("particles"));
+      return pt;
+    });
+  };
+  // The first angle within 1 deg of the last is unreliable: stable from the next one (was 200).
+  SweepResult r = sweep({{100, {20, true}}, {200, {28.4, false}}, {300, {28, true}}, {400, {28.5, true}}},
+                        {100, 200, 300, 400});
+  ASSERT_TRUE(r.stable_from.has_value());
+  EXPECT_DOUBLE_EQ(*r.stable_from, 300.0);
+  EXPECT_EQ(r.unreliable(), 1u);
+  EXPECT_EQ(r.failed(), 0u);
+  // The last angle is unreliable: the band is around the last reliable one (was: stable from 400
+  // alone, around 35).
+  r = sweep({{100, {20, true}}, {200, {28, true}}, {300, {28.5, true}}, {400, {35, false}}}, {100, 200, 300, 400});
+  ASSERT_TRUE(r.stable_from.has_value());
+  EXPECT_DOUBLE_EQ(*r.stable_from, 200.0);
+  // The unreliable result is kept and marked: JSON, CSV.
+  const nlohmann::json j = r.to_json();
+  EXPECT_EQ(j["unreliable"], 1);
+  EXPECT_EQ(j["points"][3]["reliable"], false);
+  EXPECT_DOUBLE_EQ(j["points"][3]["result"].get<double>(), 35.0);
+  EXPECT_EQ(j["points"][0]["reliable"], true);
+  const fs::path dir = fs::temp_directory_path() / ("soydem_sweep_unreliable_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  write_sweep_csv(r, (dir / "s.csv").string());
+  std::ifstream in(dir / "s.csv");
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  ASSERT_EQ(lines.size(), 5u);
+  EXPECT_EQ(lines[3], "300,28.5,,true");
+  EXPECT_EQ(lines[4], "400,35,,false");
+  write_sweep_plot(r, (dir / "s.png").string());
+  EXPECT_TRUE(fs::exists(dir / "s.png"));
+  fs::remove_all(dir);
+  // Fewer than two reliable results: no "stable from" (two results within 1 deg named 100).
+  r = sweep({{100, {28, false}}, {200, {28.2, true}}}, {100, 200});
+  EXPECT_FALSE(r.stable_from.has_value());
 }
 
 // What must still end a sweep at once: a value the rig refuses (before any point runs: it
