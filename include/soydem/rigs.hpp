@@ -59,6 +59,19 @@ struct ShownUnit {
 };
 ShownUnit shown_unit(const std::string& unit);
 
+// A rig run that ended without its result, e.g. the piling rig when no angle can be measured
+// (after writing the run's summary.json). what() is the full message; brief() one short line
+// for where many runs are listed (a sweep's progress line), the full one going into the sweep's
+// CSV and JSON.
+class RigRunError : public Error {
+ public:
+  RigRunError(const std::string& message, std::string brief) : Error(message), brief_(std::move(brief)) {}
+  const std::string& brief() const { return brief_; }
+
+ private:
+  std::string brief_;
+};
+
 // What every rig run shares.
 struct RigCommon {
   std::string variety = "J-17";
@@ -194,6 +207,7 @@ struct SweepPoint {
   double result = 0;       // the rig's metric; meaningless when failed()
   nlohmann::json details;  // the rig's JSON result (null when failed())
   std::string error;       // why the point's run failed (its soydem::Error); empty: it ran
+  std::string error_brief; // the same in one short line (RigRunError::brief, else the error)
   // The result is what the rig measures (piling: both slopes straight lines, PilingResult::
   // reliable; screening: always). An unreliable result is kept and shown, but it is no point
   // of "stable from": neither its reference (the last result) nor a stable value.
@@ -225,7 +239,7 @@ std::size_t stable_from_index(const std::vector<double>& results, double toleran
 // "particles" or any rig parameter name). `rig` is "screening" or "piling".
 // Throws Error before any run for a bad argument (an unknown rig or parameter, no values, a
 // bad tolerance) or a value the rig's config refuses. A point whose run throws Error is kept
-// as failed (SweepPoint::error) and the sweep goes on; out of memory (OutOfMemoryError,
+// as failed (SweepPoint::error; its brief form is printed on standard error) and the sweep goes on; out of memory (OutOfMemoryError,
 // std::bad_alloc) stops it. `run_point` replaces the rig run (tests); empty: the rig.
 SweepResult run_sweep(const std::string& rig, const RigCommon& c, const RigParams& base, const std::string& param,
                       const std::vector<double>& values, double tolerance, const SweepPointRun& run_point = {});

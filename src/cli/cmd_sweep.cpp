@@ -67,16 +67,22 @@ void print_table(const rigs::SweepResult& r, const std::string& base) {
   fmt::print("  wrote {}.csv, {}.png, {}.json\n", base, base, base);
 }
 
-// The sweep's error when points failed (after every point has run): each failed value and its error.
+// The sweep's error when points failed (after every point has run): the failed values, and
+// where their errors are (each was printed, short, when its point failed).
 std::string failure_message(const rigs::SweepResult& r, const std::string& out_dir, const std::string& base) {
+  std::string values;
+  for (const auto& pt : r.points)
+    if (pt.failed()) values += (values.empty() ? "" : ", ") + rigs::format_param_value(pt.value, r.unit);
   std::string m = fmt::format("sweep {} over {}: ", r.rig, r.param);
   if (r.failed() == r.points.size())
-    m += fmt::format("every point failed ({} of {}), so there is no result", r.failed(), r.points.size());
+    m += fmt::format("every point failed ({} of {}: {} = {}), so there is no result; each one's error in full (the "
+                     "`error` field) is in {}.csv and {}.json",
+                     r.failed(), r.points.size(), r.param, values, base, base);
   else
-    m += fmt::format("{} of {} points failed; the others' results are in {}.csv", r.failed(), r.points.size(), base);
-  m += fmt::format(" (each point's run is in {}/{}_NN)", out_dir, r.param);
-  for (const auto& pt : r.points)
-    if (pt.failed()) m += fmt::format("\n  {} = {}: {}", r.param, rigs::format_param_value(pt.value, r.unit), pt.error);
+    m += fmt::format("{} of {} points failed ({} = {}); the others' results, and each failed point's error in full "
+                     "(the `error` field), are in {}.csv and {}.json",
+                     r.failed(), r.points.size(), r.param, values, base, base);
+  m += fmt::format("; each point's run is in {}/{}_NN", out_dir, r.param);
   return m;
 }
 

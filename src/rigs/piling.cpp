@@ -233,9 +233,11 @@ PilingResult run_piling(const RigCommon& c, const RigParams& p) {
   }
   detail::write_rig_summary(sc, dir, o.report, res.to_json(c), p);
   if (!res.measured)
-    throw Error(fmt::format("piling rig: {}{}", res.warnings.front(),
-                            dir.temporary() ? ""
-                                            : fmt::format(" (the run's summary.json is in '{}')", dir.path())));
+    throw RigRunError(fmt::format("piling rig: {}{}", res.warnings.front(),
+                                  dir.temporary() ? ""
+                                                  : fmt::format(" (the run's summary.json is in '{}')", dir.path())),
+                      fmt::format("piling rig: no piling angle, {} of {} seed{} left in the box", res.particles_left,
+                                  res.particles, res.particles == 1 ? "" : "s"));
   return res;
 }
 

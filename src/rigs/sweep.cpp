@@ -121,13 +121,19 @@ SweepResult run_sweep(const std::string& rig, const RigCommon& c, const RigParam
       pt = run_point ? run_point(ci, p) : run_rig_point(rig, ci, p, named(values[i]));
     } catch (const OutOfMemoryError& e) {
       throw OutOfMemoryError(fmt::format("sweep {} stopped at {}: {}", rig, named(values[i]), e.what()));
-    } catch (const Error& e) {
+    } catch (const RigRunError& e) {
       pt = SweepPoint();
       pt.error = *e.what() ? e.what() : "the run failed (no message)";
+      pt.error_brief = e.brief().empty() ? pt.error : e.brief();
+    } catch (const Error& e) {
+      pt = SweepPoint();
+      pt.error = pt.error_brief = *e.what() ? e.what() : "the run failed (no message)";
     }
     pt.value = values[i];
+    // Once per failed point, short: the full error goes into the CSV and JSON (it used to be
+    // printed here, in the final error and, with --json, in the JSON on standard output).
     if (pt.failed())
-      fmt::print(stderr, "sweep {}: failed, going on with the next value: {}\n", named(values[i]), pt.error);
+      fmt::print(stderr, "sweep {}: failed ({}); going on with the next value\n", named(values[i]), pt.error_brief);
     else if (!c.quiet) fmt::print(stderr, "sweep {}: {} = {:.3f}\n", named(values[i]), r.metric, pt.result);
     r.points.push_back(std::move(pt));
   }

@@ -63,23 +63,34 @@ TEST_F(RigsCli, PilingSweepGoesOnAfterAPointWithoutAnAngle) {
   const auto r = soydem("sweep piling --param particles --values 1,5 --quick --threads 1 --settle-time 0.05 "
                         "--run-time 0.1 --out '" + dir_.string() + "'");
   EXPECT_EQ(r.status, 2) << r.output;
-  // The table, with the failed point, then one error naming the value and why.
-  EXPECT_NE(r.output.find("sweep particles = 1: failed, going on with the next value: piling rig: no piling angle"),
+  // The failed point said once, short, when it fails; the table with the point; one error
+  // naming the value. The long reason (the outline's columns ...) is only in the CSV and JSON:
+  // it was printed in full there and in the final error.
+  EXPECT_NE(r.output.find("sweep particles = 1: failed (piling rig: no piling angle, 1 of 1 seed left in the box); "
+                          "going on with the next value\n"),
             std::string::npos)
       << r.output;
+  auto count = [&](const std::string& what) {
+    std::size_t n = 0;
+    for (auto at = r.output.find(what); at != std::string::npos; at = r.output.find(what, at + 1)) ++n;
+    return n;
+  };
+  EXPECT_EQ(count("no piling angle"), 1u) << r.output;
+  EXPECT_EQ(count("outline point"), 0u) << r.output;
   EXPECT_NE(r.output.find("             1          failed\n"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("wrote " + (dir_ / "sweep_piling_particles").string() + ".csv"), std::string::npos)
       << r.output;
-  EXPECT_NE(r.output.find("error: sweep piling over particles: 1 of 2 points failed; the others' results are in"),
+  EXPECT_NE(r.output.find("error: sweep piling over particles: 1 of 2 points failed (particles = 1); the others' "
+                          "results, and each failed point's error in full (the `error` field), are in"),
             std::string::npos)
       << r.output;
-  EXPECT_NE(r.output.find("\n  particles = 1: piling rig: no piling angle"), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("internal error"), std::string::npos) << r.output;
   const nlohmann::json j = nlohmann::json::parse(runtest::read_text(dir_ / "sweep_piling_particles.json"));
   ASSERT_EQ(j["points"].size(), 2u);
   EXPECT_EQ(j["failed"], 1);
   EXPECT_TRUE(j["points"][0]["result"].is_null());
   EXPECT_NE(j["points"][0]["error"].get<std::string>().find("no piling angle"), std::string::npos);
+  EXPECT_NE(j["points"][0]["error"].get<std::string>().find("outline point"), std::string::npos);  // in full
   EXPECT_TRUE(j["points"][1]["error"].is_null());
   EXPECT_TRUE(j["points"][1]["result"].is_number());
   EXPECT_EQ(j["points"][1]["details"]["particles"], 5);
@@ -96,6 +107,17 @@ TEST_F(RigsCli, PilingSweepGoesOnAfterAPointWithoutAnAngle) {
   const std::string csv = runtest::read_text(dir_ / "sweep_piling_particles.csv");
   EXPECT_EQ(csv.rfind("particles,angle_mean_deg,error,reliable\n1,,\"piling rig: no piling angle", 0), 0u) << csv;
   EXPECT_TRUE(fs::exists(dir_ / "sweep_piling_particles.png"));
+  // With --json: the short line on standard error, the full error only in the JSON printed (it
+  // was in the line, the JSON and the final error: three times).
+  const auto js = soydem("sweep piling --param particles --values 1 --quick --threads 1 --settle-time 0.05 "
+                         "--run-time 0.1 --json --out '" + (dir_ / "json").string() + "'");
+  EXPECT_EQ(js.status, 2) << js.output;
+  std::size_t n = 0;
+  for (auto at = js.output.find("no piling angle"); at != std::string::npos; at = js.output.find("no piling angle", at + 1))
+    ++n;
+  EXPECT_EQ(n, 2u) << js.output;
+  EXPECT_EQ(js.output.find("outline point"), js.output.rfind("outline point")) << js.output;
+  EXPECT_NE(js.output.find("\"error\": \"piling rig: no piling angle: "), std::string::npos) << js.output;
 }
 
 TEST_F(RigsCli, ScreeningWithTheLinearLaw) {

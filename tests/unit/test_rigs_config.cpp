@@ -169,6 +169,16 @@ TEST(RigsConfig, SweepGoesOnAfterAFailedPointAndKeepsItsError) {
   write_sweep_plot(none, (dir / "none.png").string());
   EXPECT_TRUE(fs::exists(dir / "none.png"));
   fs::remove_all(dir);
+  // A rig error with a brief form (the piling rig's "no piling angle"): the brief one for the
+  // sweep's line, the full one kept for the CSV and JSON.
+  const SweepResult brief = run_sweep("screening", c, screening_params("J-17", true), "incline", {5}, 2.0,
+                                      [](const RigCommon&, const RigParams&) -> SweepPoint {
+                                        throw RigRunError("piling rig: no piling angle: a long reason", "no angle");
+                                      });
+  ASSERT_EQ(brief.points.size(), 1u);
+  EXPECT_EQ(brief.points[0].error, "piling rig: no piling angle: a long reason");
+  EXPECT_EQ(brief.points[0].error_brief, "no angle");
+  EXPECT_EQ(none.points[0].error_brief, "no");
 }
 
 // A piling angle flagged unreliable (a slope whose fit has R^2 below --min-r2) is no piling
