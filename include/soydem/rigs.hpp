@@ -86,6 +86,10 @@ struct RigCommon {
   bool quiet = true;                    // no progress lines
   bool vtk = true;                      // VTK series in out_dir
   bool pictures = true;                 // PNG snapshots (and images) in out_dir
+  // SIGINT/SIGTERM stop the run at the end of a step (RunOptions::handle_signals, no checkpoint):
+  // the rig writes the run's summary.json (ended_by "signal ...") and throws StoppedBySignal.
+  // The CLI sets it; a sweep with it holds a StopSignals around all of its points.
+  bool handle_signals = false;
 };
 
 // How a settle -> open -> flow run went; every rig result carries these.
@@ -208,12 +212,15 @@ struct SweepPoint {
   nlohmann::json details;  // the rig's JSON result (null when failed())
   std::string error;       // why the point's run failed (its soydem::Error); empty: it ran
   std::string error_brief; // the same in one short line (RigRunError::brief, else the error)
+  // Stopped by SIGINT/SIGTERM before its result (error says where; not counted as failed).
+  bool interrupted = false;
   // The result is what the rig measures (piling: both slopes straight lines, PilingResult::
   // reliable; screening: always). An unreliable result is kept and shown, but it is no point
   // of "stable from": neither its reference (the last result) nor a stable value.
   bool reliable = true;
-  bool failed() const { return !error.empty(); }
-  bool counts_for_stability() const { return !failed() && reliable; }
+  bool has_result() const { return error.empty() && !interrupted; }
+  bool failed() const { return !error.empty() && !interrupted; }
+  bool counts_for_stability() const { return has_result() && reliable; }
 };
 
 struct SweepResult {
@@ -225,6 +232,11 @@ struct SweepResult {
                                       // with a reliable result: counts_for_stability())
   std::size_t failed() const;         // how many points failed
   std::size_t unreliable() const;     // how many ran with an unreliable result
+  // A sweep stopped by SIGINT/SIGTERM: the signal (0: it ran to the end) and the values it did
+  // not start. `points` ends with the interrupted one (interrupted()) when the signal came
+  // during a point's run, with the last finished one when it came between two.
+  int signal = 0;
+  std::vector<double> not_run;
   nlohmann::json to_json() const;
 };
 
@@ -239,12 +251,16 @@ std::size_t stable_from_index(const std::vector<double>& results, double toleran
 // "particles" or any rig parameter name). `rig` is "screening" or "piling".
 // Throws Error before any run for a bad argument (an unknown rig or parameter, no values, a
 // bad tolerance) or a value the rig's config refuses. A point whose run throws Error is kept
-// as failed (SweepPoint::error; its brief form is printed on standard error) and the sweep goes on; out of memory (OutOfMemoryError,
+// as failed (SweepPoint::error; its brief form is printed on standard error) and the sweep goes on;
+// SIGINT/SIGTERM (with c.handle_signals, or within a StopSignals the caller holds) stop it:
+// the point whose run they stopped (StoppedBySignal) is kept as interrupted, the later values
+// are not run (SweepResult::signal, not_run), and the result is returned as usual; out of memory (OutOfMemoryError,
 // std::bad_alloc) stops it. `run_point` replaces the rig run (tests); empty: the rig.
 SweepResult run_sweep(const std::string& rig, const RigCommon& c, const RigParams& base, const std::string& param,
                       const std::vector<double>& values, double tolerance, const SweepPointRun& run_point = {});
 // Columns: the value, the metric, `error` (empty for a point that ran; a failed point's
-// metric cell is empty) and `reliable` (true / false; empty for a failed point).
+// metric cell is empty; an interrupted point's says "interrupted: ...") and `reliable`
+// (true / false; empty for a point without a result).
 void write_sweep_csv(const SweepResult& r, const std::string& path);
 // The points that ran as a curve (an unreliable one as a hollow orange circle, off the curve);
 // failed values as red crosses on the x axis.

@@ -26,6 +26,8 @@ struct RunOptions {
   // to the scenario's outputs section, then to the defaults named here.
   double checkpoint_every = 0;      // simulated seconds between checkpoints (0: outputs.checkpoint, else none)
   bool handle_signals = false;      // SIGINT/SIGTERM: checkpoint at the end of the step and stop
+  bool checkpoint_on_signal = true; // with handle_signals: false stops without a checkpoint (a rig's
+                                    // run, which no --resume continues: RunReport::signal says so)
   std::optional<bool> allow_initial_overlap;  // unset: simulation.allow_initial_overlap (false)
   double max_initial_overlap = 0.05;  // of the smaller sphere radius, at the start of a run
   double max_overlap_fraction = 0.5;  // blow-up: a contact overlap beyond this share of the radius
@@ -51,6 +53,39 @@ struct RunReport {
   // What the run warned about on standard error (summary.json "warnings"): overlaps allowed at
   // the start, a run with no particles, a factory that found no room...
   std::vector<std::string> warnings;
+};
+
+// SIGINT (Ctrl-C) and SIGTERM as a request to stop (docs/running.md). While a StopSignals lives,
+// either signal only sets a flag, which stop_signal() reads; the handler is installed with
+// SA_RESETHAND, so a second signal ends the program at once. Runner::run holds one when
+// RunOptions::handle_signals is set. A program that makes several runs in a row (a sweep) holds
+// one around all of them: a StopSignals made while another lives does nothing, so a signal that
+// came between two runs is not cleared by the next one, which stops after its first step.
+// For the main thread (the runs' loops); the handlers before the first are restored by its end.
+class StopSignals {
+ public:
+  explicit StopSignals(bool active = true);
+  ~StopSignals();
+  StopSignals(const StopSignals&) = delete;
+  StopSignals& operator=(const StopSignals&) = delete;
+
+ private:
+  bool active_;
+};
+// The signal that asked to stop (SIGINT, SIGTERM) while a StopSignals lives; 0: none (or none lives).
+int stop_signal();
+// "SIGINT (Ctrl-C)", "SIGTERM", "signal N".
+std::string stop_signal_name(int signal);
+
+// A run stopped by SIGINT/SIGTERM before its result (a rig's run: it cannot be resumed). The
+// message says where it stopped; the program's exit status is 128 + signal.
+class StoppedBySignal : public Error {
+ public:
+  StoppedBySignal(const std::string& message, int signal) : Error(message), signal_(signal) {}
+  int signal() const { return signal_; }
+
+ private:
+  int signal_;
 };
 
 // A stop predicate returns a non-empty reason to end the run early (e.g. "at rest").

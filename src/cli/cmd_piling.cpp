@@ -38,6 +38,7 @@ CommandRegistrar reg("41-piling", [](CLI::App& app) {
       write_text_file(a->export_config, rigs::piling_config(a->common, p));
       return;
     }
+    const StopSignals stop_signals;  // SIGINT/SIGTERM: StoppedBySignal from the run (exit 128 + signal)
     prepare_rig_out_dir(*a);
     const rigs::PilingResult r = rigs::run_piling(a->common, p);
     if (a->json) {
@@ -46,6 +47,7 @@ CommandRegistrar reg("41-piling", [](CLI::App& app) {
     } else {
       print_piling(r, a->common, p);
     }
+    exit_for_late_stop_signal("piling");
   });
 });
 

@@ -34,10 +34,12 @@ CommandRegistrar reg("40-screening", [](CLI::App& app) {
       write_text_file(a->export_config, rigs::screening_config(a->common, p));
       return;
     }
+    const StopSignals stop_signals;  // SIGINT/SIGTERM: StoppedBySignal from the run (exit 128 + signal)
     prepare_rig_out_dir(*a);
     const rigs::ScreeningResult r = rigs::run_screening(a->common, p);
     if (a->json) fmt::print("{}\n", r.to_json(a->common).dump(2));
     else print_screening(r, a->common, p);
+    exit_for_late_stop_signal("screening");
   });
 });
 

@@ -52,7 +52,8 @@ void print_table(const rigs::SweepResult& r, const std::string& base) {
   fmt::print("{} sweep over {} ({}):\n", r.rig, r.param, r.metric);
   fmt::print("  {:>12}  {:>14}\n", r.param + (u.empty() ? "" : " [" + u + "]"), r.metric);
   for (const auto& pt : r.points) {
-    if (pt.failed()) fmt::print("  {:12.4g}  {:>14}\n", pt.value * shown, "failed");
+    if (pt.interrupted) fmt::print("  {:12.4g}  {:>14}\n", pt.value * shown, "interrupted");
+    else if (pt.failed()) fmt::print("  {:12.4g}  {:>14}\n", pt.value * shown, "failed");
     else fmt::print("  {:12.4g}  {:14.3f}{}\n", pt.value * shown, pt.result, pt.reliable ? "" : "  unreliable");
   }
   const char* over = r.unreliable() > 0 ? " reliable" : "";
@@ -83,6 +84,25 @@ std::string failure_message(const rigs::SweepResult& r, const std::string& out_d
                      "(the `error` field), are in {}.csv and {}.json",
                      r.failed(), r.points.size(), r.param, values, base, base);
   m += fmt::format("; each point's run is in {}/{}_NN", out_dir, r.param);
+  return m;
+}
+
+// The sweep's message when SIGINT/SIGTERM stopped it: where, what was written, what did not run.
+std::string stop_message(const rigs::SweepResult& r, const std::string& base) {
+  auto shown = [&](double v) { return rigs::format_param_value(v, r.unit); };
+  const bool during = !r.points.empty() && r.points.back().interrupted;
+  std::string m = fmt::format("soydem sweep: stopped by {} ", stop_signal_name(r.signal));
+  if (during) m += fmt::format("during {} = {} (kept as interrupted, no result)", r.param, shown(r.points.back().value));
+  else if (!r.points.empty()) m += fmt::format("after {} = {} had finished", r.param, shown(r.points.back().value));
+  else m += "before the first point";
+  const std::size_t finished = r.points.size() - (during ? 1 : 0);
+  m += fmt::format("; {} finished point{} ({} failed) in {}.csv, {}.json and {}.png", finished, finished == 1 ? "" : "s",
+                   r.failed(), base, base, base);
+  if (!r.not_run.empty()) {
+    std::string list;
+    for (double v : r.not_run) list += (list.empty() ? "" : ", ") + shown(v);
+    m += fmt::format("; not run: {} = {}", r.param, list);
+  }
   return m;
 }
 
@@ -125,6 +145,9 @@ CommandRegistrar reg("43-sweep", [](CLI::App& app) {
       if (q.name == *param) unit = q.unit;
     const std::vector<double> v = parse_values(*values, unit);
     const double tol = tol_opt->count() > 0 ? *tolerance : (*rig == "screening" ? 2.0 : 1.0);
+    // SIGINT/SIGTERM from here on stop the sweep cleanly, the finished points written (the
+    // points' runs and run_sweep use this one; docs/sweeps.md "Stopping a sweep").
+    const StopSignals stop_signals;
     rigs::RigCommon c = a->common;
     prepare_rig_out_dir(*a);
     c.vtk = false;  // one VTK series per point would be large; a single run gives it
@@ -136,6 +159,11 @@ CommandRegistrar reg("43-sweep", [](CLI::App& app) {
     io::write_file_atomically(base + ".json", r.to_json().dump(2) + "\n");
     if (a->json) fmt::print("{}\n", r.to_json().dump(2));
     else print_table(r, base);
+    if (r.signal != 0) {
+      std::fflush(stdout);
+      fmt::print(stderr, "{}\n", stop_message(r, base));
+      throw CLI::RuntimeError(128 + r.signal);
+    }
     if (r.failed() > 0) throw Error(failure_message(r, c.out_dir, base));
   });
 });

@@ -137,6 +137,11 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     status = soydem::cli::parse_error(app, e, argc, argv);
+  } catch (const soydem::StoppedBySignal& e) {
+    // A rig's run stopped by SIGINT/SIGTERM (its summary.json written): as soydem run, 128 + signal.
+    std::fflush(stdout);
+    fmt::print(stderr, "soydem: {}\n", e.what());
+    status = 128 + e.signal();
   } catch (const soydem::Error& e) {
     std::fflush(stdout);
     fmt::print(stderr, "error: {}\n", e.what());

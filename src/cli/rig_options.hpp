@@ -10,6 +10,7 @@
 
 #include <fmt/core.h>
 
+#include <cstdio>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -69,11 +70,24 @@ inline void apply_rig_values(RigCliArgs& a, rigs::RigParams& params) {
   a.common.quiet = !a.verbose;
   a.common.vtk = !a.no_vtk;
   a.common.pictures = !a.no_pictures;
+  a.common.handle_signals = true;  // SIGINT/SIGTERM stop a rig's run cleanly (docs/running.md)
 }
 
 // The rig's output folder (--out), checked and created before the rig runs.
 inline void prepare_rig_out_dir(const RigCliArgs& a) {
   if (!a.common.out_dir.empty()) prepare_out_dir(a.common.out_dir, "--out");
+}
+
+// After a rig command's results: SIGINT/SIGTERM that came after its run (while the result was
+// measured or written) did not stop it, and the results are complete; the exit status is still
+// 128 + signal, as for a stopped run.
+inline void exit_for_late_stop_signal(const char* command) {
+  if (const int sig = stop_signal(); sig != 0) {
+    std::fflush(stdout);
+    fmt::print(stderr, "soydem {}: {} came after the run had ended; the results above are complete\n", command,
+               stop_signal_name(sig));
+    throw CLI::RuntimeError(128 + sig);
+  }
 }
 
 inline void write_text_file(const std::string& path, const std::string& text) {

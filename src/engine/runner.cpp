@@ -284,33 +284,10 @@ std::vector<std::string> region_header(const Scenario& sc) {
 // ---------------------------------------------------------------------------------------
 // Signals: the handler only sets a flag; the run loop checkpoints at the end of the step.
 volatile std::sig_atomic_t g_stop_signal = 0;
+int g_stop_scopes = 0;  // StopSignals alive; the outermost installs and restores the handlers
+struct sigaction g_old_int {}, g_old_term {};
 
 extern "C" void soydem_on_stop_signal(int sig) { g_stop_signal = sig; }
-
-class SignalGuard {
- public:
-  explicit SignalGuard(bool active) : active_(active) {
-    if (!active_) return;
-    g_stop_signal = 0;
-    struct sigaction sa {};
-    sa.sa_handler = soydem_on_stop_signal;
-    sigemptyset(&sa.sa_mask);
-    sa.sa_flags = SA_RESETHAND;  // a second Ctrl-C ends the program at once
-    sigaction(SIGINT, &sa, &old_int_);
-    sigaction(SIGTERM, &sa, &old_term_);
-  }
-  ~SignalGuard() {
-    if (!active_) return;
-    sigaction(SIGINT, &old_int_, nullptr);
-    sigaction(SIGTERM, &old_term_, nullptr);
-  }
-  SignalGuard(const SignalGuard&) = delete;
-  SignalGuard& operator=(const SignalGuard&) = delete;
-
- private:
-  bool active_;
-  struct sigaction old_int_ {}, old_term_ {};
-};
 
 // Progress lines and warnings on standard error: a failed write (a full disk, /dev/full, a
 // closed pipe) must not end a run and lose its results, so nothing here throws (fmt::print
@@ -327,6 +304,31 @@ std::string format_duration(double s) {
 }
 
 }  // namespace
+
+StopSignals::StopSignals(bool active) : active_(active) {
+  if (!active_ || g_stop_scopes++ > 0) return;  // an outer one has them (a sweep around its runs)
+  g_stop_signal = 0;
+  struct sigaction sa {};
+  sa.sa_handler = soydem_on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = SA_RESETHAND;  // a second Ctrl-C ends the program at once
+  sigaction(SIGINT, &sa, &g_old_int);
+  sigaction(SIGTERM, &sa, &g_old_term);
+}
+
+StopSignals::~StopSignals() {
+  if (!active_ || --g_stop_scopes > 0) return;
+  sigaction(SIGINT, &g_old_int, nullptr);
+  sigaction(SIGTERM, &g_old_term, nullptr);
+}
+
+int stop_signal() { return g_stop_scopes > 0 ? static_cast<int>(g_stop_signal) : 0; }
+
+std::string stop_signal_name(int signal) {
+  if (signal == SIGINT) return "SIGINT (Ctrl-C)";
+  if (signal == SIGTERM) return "SIGTERM";
+  return fmt::format("signal {}", signal);
+}
 
 std::string resolved_config_text(const Scenario& sc) { return resolved_yaml(sc.resolved); }
 
@@ -1153,7 +1155,7 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
   if (!sc_.sinks.empty() && !impl_->sinks)
     impl_->sinks = std::make_unique<SeriesCsv>(dir / "sinks.csv", kSinkHeader,
                                                resumed ? impl_->sink_bytes : std::nullopt, impl_->sink_rows);
-  SignalGuard signals(opt_.handle_signals);
+  StopSignals signals(opt_.handle_signals);
   const bool tty = isatty(fileno(stderr));
   const auto t0 = std::chrono::steady_clock::now();
   auto last_print = t0;
@@ -1390,10 +1392,14 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
       if (g_stop_signal != 0 && opt_.handle_signals) {
         rep.signal = g_stop_signal;
         require_sane();
-        rep.checkpoint = write_checkpoint();
-        rep.ended_by = fmt::format("signal {} at t = {:.6g} s (checkpoint written; continue with: soydem run --resume {})",
-                                   rep.signal == SIGINT ? "SIGINT" : rep.signal == SIGTERM ? "SIGTERM" : "?", sim.time(),
-                                   out_dir_);
+        const char* name = rep.signal == SIGINT ? "SIGINT" : rep.signal == SIGTERM ? "SIGTERM" : "?";
+        if (opt_.checkpoint_on_signal) {
+          rep.checkpoint = write_checkpoint();
+          rep.ended_by = fmt::format("signal {} at t = {:.6g} s (checkpoint written; continue with: soydem run --resume {})",
+                                     name, sim.time(), out_dir_);
+        } else {
+          rep.ended_by = fmt::format("signal {} at t = {:.6g} s", name, sim.time());
+        }
         break;
       }
       if (!opt_.quiet) {

@@ -149,6 +149,8 @@ ProcedureOutcome run_procedure(Scenario& sc, const RigCommon& c, const WorkDir& 
   RunOptions ro;
   ro.out_dir = dir.path();
   ro.quiet = c.quiet;
+  ro.handle_signals = c.handle_signals;
+  ro.checkpoint_on_signal = false;  // the rig's procedure cannot be resumed from one
   // The Runner's default blow-up check (every 100 steps) with its copy of the state for
   // last_good_state.ckpt: the copy reuses one buffer and costs about 0.3 % of a run.
   Runner runner(sc, ro);
@@ -193,6 +195,20 @@ ProcedureOutcome run_procedure(Scenario& sc, const RigCommon& c, const WorkDir& 
   };
   auto stop = [&](const Simulation&) { return end_reason; };
   out.report = runner.run(stop, observe);
+  if (const int sig = out.report.signal; sig != 0) {
+    // Stopped by SIGINT/SIGTERM: no result, but the run's summary says how far it got.
+    if (!dir.temporary()) {
+      RunReport rep = out.report;
+      rep.results = {{"interrupted", true}, {"phase", flowing ? "flow" : "settling"}};
+      runner.write_summary(rep);
+    }
+    throw StoppedBySignal(
+        fmt::format("{} stopped by {} at t = {:.4g} s (step {}, {}), before its result{}", sc.source,
+                    stop_signal_name(sig), sim.time(), sim.step_count(),
+                    flowing ? fmt::format("{:.4g} s after the plugboard opened", sim.time() - open_time) : "settling",
+                    dir.temporary() ? "" : fmt::format("; the run's summary.json is in '{}'", dir.path())),
+        sig);
+  }
   if (out.report.ended_by == "duration") out.report.ended_by = "time limit";
   if (!flowing) out.settle_ended_by = "settle time limit (never opened)";
   out.open_time = open_time;

@@ -30,7 +30,7 @@ std::size_t SweepResult::failed() const {
 
 std::size_t SweepResult::unreliable() const {
   return static_cast<std::size_t>(std::count_if(points.begin(), points.end(),
-                                                [](const SweepPoint& p) { return !p.failed() && !p.reliable; }));
+                                                [](const SweepPoint& p) { return p.has_result() && !p.reliable; }));
 }
 
 nlohmann::json SweepResult::to_json() const {
@@ -46,11 +46,20 @@ nlohmann::json SweepResult::to_json() const {
   nlohmann::json pts = nlohmann::json::array();
   for (const auto& p : points)
     pts.push_back({{"value", p.value},
-                   {"result", p.failed() ? nlohmann::json(nullptr) : nlohmann::json(p.result)},
-                   {"reliable", p.failed() ? nlohmann::json(nullptr) : nlohmann::json(p.reliable)},
+                   {"result", p.has_result() ? nlohmann::json(p.result) : nlohmann::json(nullptr)},
+                   {"reliable", p.has_result() ? nlohmann::json(p.reliable) : nlohmann::json(nullptr)},
                    {"details", p.details},
-                   {"error", p.failed() ? nlohmann::json(p.error) : nlohmann::json(nullptr)}});
+                   {"error", p.error.empty() ? nlohmann::json(nullptr) : nlohmann::json(p.error)},
+                   {"interrupted", p.interrupted}});
   j["points"] = pts;
+  if (signal != 0) {
+    const bool during = !points.empty() && points.back().interrupted;
+    j["interrupted"] = {{"signal", stop_signal_name(signal)},
+                        {"during", during ? nlohmann::json(points.back().value) : nlohmann::json(nullptr)},
+                        {"not_run", not_run}};
+  } else {
+    j["interrupted"] = nullptr;
+  }
   return j;
 }
 
@@ -110,7 +119,15 @@ SweepResult run_sweep(const std::string& rig, const RigCommon& c, const RigParam
       throw Error(fmt::format("sweep {}: {}: {}", rig, named(v), e.what()));
     }
   }
+  // SIGINT/SIGTERM stop the sweep (docs/sweeps.md): between points too, not only in a run.
+  StopSignals signals(c.handle_signals);
   for (std::size_t i = 0; i < values.size(); ++i) {
+    if (const int sig = stop_signal(); sig != 0) {  // came after the last point's run, or before the first
+      r.signal = sig;
+      r.not_run.assign(values.begin() + static_cast<std::ptrdiff_t>(i), values.end());
+      fmt::print(stderr, "sweep {}: stopped by {} before {}\n", rig, stop_signal_name(sig), named(values[i]));
+      break;
+    }
     const RigParams p = point_params(values[i]);
     RigCommon ci = c;
     if (!c.out_dir.empty()) ci.out_dir = (std::filesystem::path(c.out_dir) / fmt::format("{}_{:02d}", param, i)).string();
@@ -119,6 +136,12 @@ SweepResult run_sweep(const std::string& rig, const RigCommon& c, const RigParam
     // recorded and the sweep goes on; memory that runs out would run out again: it stops.
     try {
       pt = run_point ? run_point(ci, p) : run_rig_point(rig, ci, p, named(values[i]));
+    } catch (const StoppedBySignal& e) {
+      pt = SweepPoint();
+      pt.interrupted = true;
+      pt.error = fmt::format("interrupted: {}", e.what());
+      pt.error_brief = fmt::format("interrupted by {}, no result", stop_signal_name(e.signal()));
+      r.signal = e.signal();
     } catch (const OutOfMemoryError& e) {
       throw OutOfMemoryError(fmt::format("sweep {} stopped at {}: {}", rig, named(values[i]), e.what()));
     } catch (const RigRunError& e) {
@@ -132,11 +155,18 @@ SweepResult run_sweep(const std::string& rig, const RigCommon& c, const RigParam
     pt.value = values[i];
     // Once per failed point, short: the full error goes into the CSV and JSON (it used to be
     // printed here, in the final error and, with --json, in the JSON on standard output).
-    if (pt.failed())
+    if (pt.interrupted)
+      fmt::print(stderr, "sweep {}: {}; the sweep stops\n", named(values[i]), pt.error_brief);
+    else if (pt.failed())
       fmt::print(stderr, "sweep {}: failed ({}); going on with the next value\n", named(values[i]), pt.error_brief);
     else if (!c.quiet) fmt::print(stderr, "sweep {}: {} = {:.3f}\n", named(values[i]), r.metric, pt.result);
     r.points.push_back(std::move(pt));
+    if (r.signal != 0) {
+      r.not_run.assign(values.begin() + static_cast<std::ptrdiff_t>(i) + 1, values.end());
+      break;
+    }
   }
+  if (r.signal == 0) r.signal = stop_signal();  // after the last point's run: every point finished
   // "Stable from" over the points with a reliable result: an angle that is no piling angle says
   // nothing about where the piling angle stops changing (it used to count, and could be named
   // as the value from which the sweep is stable, or be the last result the band is around).
@@ -153,7 +183,7 @@ SweepResult run_sweep(const std::string& rig, const RigCommon& c, const RigParam
 void write_sweep_csv(const SweepResult& r, const std::string& path) {
   io::CsvWriter w(path, {r.param + (r.unit == "1" ? "" : " [" + r.unit + "]"), r.metric, "error", "reliable"});
   for (const auto& p : r.points) {
-    if (p.failed()) w.row({p.value, std::string(), p.error, std::string()});
+    if (!p.has_result()) w.row({p.value, std::string(), p.error, std::string()});
     else w.row({p.value, p.result, std::string(), p.reliable ? "true" : "false"});
   }
   w.finish();
@@ -171,7 +201,7 @@ void write_sweep_plot(const SweepResult& r, const std::string& path) {
   const auto [shown_scale, unit] = shown_unit(r.unit);  // lengths drawn in mm
   std::vector<const SweepPoint*> ran, stable;  // every point with a result; those with a reliable one
   for (const auto& p : r.points)
-    if (!p.failed()) ran.push_back(&p);
+    if (p.has_result()) ran.push_back(&p);
   for (const auto& p : r.points)
     if (p.counts_for_stability()) stable.push_back(&p);
   // The x axis spans every value (failed ones too), the y axis the results of the points that ran.
@@ -232,12 +262,13 @@ void write_sweep_plot(const SweepResult& r, const std::string& path) {
   for (const auto& q : pts) cv::circle(img, q, 5, blue, cv::FILLED, cv::LINE_AA);
   for (const SweepPoint* p : ran)
     if (!p->reliable) cv::circle(img, at(*p), 6, orange, 2, cv::LINE_AA);
-  // A failed point has no result: a red cross on the x axis at its value.
+  // A failed point has no result: a red cross on the x axis at its value (an interrupted one: grey).
   for (const auto& p : r.points) {
-    if (!p.failed()) continue;
+    if (p.has_result()) continue;
     const int xx = static_cast<int>(px(p.value * shown_scale)), yy = H - bottom - 10;
-    cv::line(img, cv::Point(xx - 7, yy - 7), cv::Point(xx + 7, yy + 7), red, 2, cv::LINE_AA);
-    cv::line(img, cv::Point(xx - 7, yy + 7), cv::Point(xx + 7, yy - 7), red, 2, cv::LINE_AA);
+    const cv::Scalar colour = p.interrupted ? cv::Scalar(128, 128, 128) : red;
+    cv::line(img, cv::Point(xx - 7, yy - 7), cv::Point(xx + 7, yy + 7), colour, 2, cv::LINE_AA);
+    cv::line(img, cv::Point(xx - 7, yy + 7), cv::Point(xx + 7, yy - 7), colour, 2, cv::LINE_AA);
   }
   const std::string title =
       fmt::format("{} sweep: {} vs {}{}", r.rig, r.metric, r.param,
@@ -251,6 +282,9 @@ void write_sweep_plot(const SweepResult& r, const std::string& path) {
                         : fmt::format("x: {} of {} points failed (no result)", r.failed(), r.points.size());
   if (r.unreliable() > 0)
     notes += fmt::format("{}o: {} unreliable (not in 'stable from')", notes.empty() ? "" : "   ", r.unreliable());
+  if (r.signal != 0)
+    notes += fmt::format("{}stopped by {}{}", notes.empty() ? "" : "   ", stop_signal_name(r.signal),
+                         r.not_run.empty() ? std::string() : fmt::format(", {} not run", r.not_run.size()));
   if (!notes.empty())
     cv::putText(img, notes, cv::Point(left, 50), cv::FONT_HERSHEY_SIMPLEX, 0.5, r.failed() > 0 ? red : orange, 1,
                 cv::LINE_AA);

@@ -6,9 +6,17 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <chrono>
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <numeric>
+#include <thread>
+#include <vector>
+
+#include <fcntl.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
 namespace fs = std::filesystem;
 
@@ -29,6 +37,53 @@ class RigsCli : public ::testing::Test {
   }
   fs::path dir_;
 };
+
+// Starts soydem with `args` (no shell between, so a signal reaches soydem itself), standard
+// output and error to `log`; its pid.
+pid_t start_soydem(const std::vector<std::string>& args, const fs::path& log) {
+  std::vector<char*> argv{const_cast<char*>(SOYDEM_BINARY)};
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  const pid_t pid = ::fork();
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (fd >= 0) {
+      ::dup2(fd, 1);
+      ::dup2(fd, 2);
+    }
+    ::execv(SOYDEM_BINARY, argv.data());
+    ::_exit(127);
+  }
+  return pid;
+}
+
+// Waits for `path` to exist while `pid` runs; false after `seconds` or when it ended first.
+bool wait_for_path(const fs::path& path, pid_t pid, double seconds) {
+  const auto t0 = std::chrono::steady_clock::now();
+  while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < seconds) {
+    if (fs::exists(path)) return true;
+    int st = 0;
+    if (::waitpid(pid, &st, WNOHANG) == pid) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return false;
+}
+
+// The exit status of `pid` (1000 + signal when a signal killed it); -1 and killed when it has not
+// ended after `seconds`.
+int wait_for_exit(pid_t pid, double seconds) {
+  const auto t0 = std::chrono::steady_clock::now();
+  int st = 0;
+  while (::waitpid(pid, &st, WNOHANG) != pid) {
+    if (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() > seconds) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &st, 0);
+      return -1;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+  }
+  return WIFEXITED(st) ? WEXITSTATUS(st) : 1000 + WTERMSIG(st);
+}
 
 // A few seeds, short phases: the set-up and the counting, not the physics.
 const std::string kTinyScreening =
@@ -118,6 +173,76 @@ TEST_F(RigsCli, PilingSweepGoesOnAfterAPointWithoutAnAngle) {
   EXPECT_EQ(n, 2u) << js.output;
   EXPECT_EQ(js.output.find("outline point"), js.output.rfind("outline point")) << js.output;
   EXPECT_NE(js.output.find("\"error\": \"piling rig: no piling angle: "), std::string::npos) << js.output;
+}
+
+// Ctrl-C during a sweep killed it: the points that had finished (minutes to hours each) were in
+// no CSV, JSON or plot. Now the sweep stops at the end of a step of the running point, writes
+// the finished points, records the running one as interrupted and exits with 128 + SIGINT.
+// The signal is sent as the second point's run begins (its folder exists); that run, 2000
+// seeds (in a box tall enough for their bed), would take minutes.
+TEST_F(RigsCli, SigintStopsASweepAndWritesTheFinishedPoints) {
+  const pid_t pid = start_soydem({"sweep", "piling", "--param", "particles", "--values", "5,2000,3000", "--quick",
+                                  "--threads", "1", "--settle-time", "0.05", "--run-time", "0.1", "--box-height", "800mm",
+                                  "--no-vtk", "--out", dir_.string()},
+                                 dir_ / "log.txt");
+  ASSERT_GT(pid, 0);
+  const bool started = wait_for_path(dir_ / "particles_01", pid, 60);
+  if (started) ::kill(pid, SIGINT);
+  const int status = wait_for_exit(pid, 60);
+  const std::string out = runtest::read_text(dir_ / "log.txt");
+  ASSERT_TRUE(started) << out;
+  EXPECT_EQ(status, 128 + SIGINT) << out;
+  EXPECT_NE(out.find("sweep particles = 2000: interrupted by SIGINT (Ctrl-C), no result; the sweep stops"),
+            std::string::npos)
+      << out;
+  EXPECT_NE(out.find("soydem sweep: stopped by SIGINT (Ctrl-C) during particles = 2000 (kept as interrupted, no "
+                     "result); 1 finished point (0 failed) in"),
+            std::string::npos)
+      << out;
+  EXPECT_NE(out.find("; not run: particles = 3000\n"), std::string::npos) << out;
+  EXPECT_NE(out.find("         2000     interrupted\n"), std::string::npos) << out;
+  // The files, as at the end of a sweep: the finished point with its result, the interrupted
+  // one marked (no result), the value not run only in the JSON.
+  const std::string csv = runtest::read_text(dir_ / "sweep_piling_particles.csv");
+  EXPECT_NE(csv.find("\n5,"), std::string::npos) << csv;
+  EXPECT_NE(csv.find("\n2000,,\"interrupted: piling rig stopped by SIGINT (Ctrl-C) at t = "), std::string::npos) << csv;
+  EXPECT_EQ(csv.find("\n3000,"), std::string::npos) << csv;
+  EXPECT_TRUE(fs::exists(dir_ / "sweep_piling_particles.png"));
+  const nlohmann::json j = nlohmann::json::parse(runtest::read_text(dir_ / "sweep_piling_particles.json"));
+  ASSERT_EQ(j["points"].size(), 2u) << j.dump(2);
+  EXPECT_TRUE(j["points"][0]["result"].is_number());
+  EXPECT_EQ(j["points"][1]["interrupted"], true);
+  EXPECT_TRUE(j["points"][1]["result"].is_null());
+  EXPECT_EQ(j["failed"], 0);
+  EXPECT_EQ(j["interrupted"]["signal"], "SIGINT (Ctrl-C)");
+  EXPECT_EQ(j["interrupted"]["during"], 2000);
+  EXPECT_EQ(j["interrupted"]["not_run"], nlohmann::json::array({3000}));
+  // The interrupted run's summary says where it stopped.
+  const nlohmann::json s = nlohmann::json::parse(runtest::read_text(dir_ / "particles_01" / "summary.json"));
+  EXPECT_NE(s["ended_by"].get<std::string>().find("signal SIGINT"), std::string::npos) << s["ended_by"];
+  EXPECT_EQ(s["results"]["interrupted"], true);
+}
+
+// The single-rig commands had the same problem (killed, no summary.json): SIGTERM stops the run
+// at the end of a step, summary.json is written, exit status 128 + SIGTERM.
+TEST_F(RigsCli, SigtermStopsAPilingRunWithItsSummary) {
+  const fs::path out_dir = dir_ / "pile";
+  const pid_t pid = start_soydem({"piling", "--quick", "--particles", "2000", "--threads", "1", "--no-vtk", "--out",
+                                  out_dir.string()},
+                                 dir_ / "log.txt");
+  ASSERT_GT(pid, 0);
+  const bool started = wait_for_path(out_dir, pid, 60);
+  if (started) ::kill(pid, SIGTERM);
+  const int status = wait_for_exit(pid, 60);
+  const std::string out = runtest::read_text(dir_ / "log.txt");
+  ASSERT_TRUE(started) << out;
+  EXPECT_EQ(status, 128 + SIGTERM) << out;
+  EXPECT_NE(out.find("soydem: piling rig stopped by SIGTERM at t = "), std::string::npos) << out;
+  EXPECT_NE(out.find("before its result; the run's summary.json is in '" + out_dir.string() + "'"),
+            std::string::npos)
+      << out;
+  const nlohmann::json s = nlohmann::json::parse(runtest::read_text(out_dir / "summary.json"));
+  EXPECT_NE(s["ended_by"].get<std::string>().find("signal SIGTERM"), std::string::npos) << s["ended_by"];
 }
 
 TEST_F(RigsCli, ScreeningWithTheLinearLaw) {

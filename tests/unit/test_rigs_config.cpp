@@ -10,8 +10,10 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <map>
 #include <new>
 #include <tuple>
@@ -230,6 +232,128 @@ TEST(RigsConfig, AnUnreliableAngleIsNoPointOfStableFrom) {
   // Fewer than two reliable results: no "stable from" (two results within 1 deg named 100).
   r = sweep({{100, {28, false}}, {200, {28.2, true}}}, {100, 200});
   EXPECT_FALSE(r.stable_from.has_value());
+}
+
+// SIGINT during a sweep killed it, the finished points in no file. With handle_signals the sweep
+// holds the stop handler over all its points: the point whose run the signal stops
+// (StoppedBySignal, as the rig's run throws it) is kept as interrupted, the later values are not
+// run, and the finished points come back as usual; a signal after a point's run (while it is
+// measured) keeps that point and stops before the next. The stand-in raises SIGINT itself.
+TEST(RigsConfig, SweepStoppedBySignalKeepsTheFinishedPoints) {
+  namespace fs = std::filesystem;
+  RigCommon c;
+  c.quick = true;
+  c.handle_signals = true;
+  const RigParams piling = piling_params("J-17", true);
+  std::vector<double> ran;
+  auto sweep = [&](bool during_the_run) {
+    ran.clear();
+    return run_sweep("piling", c, piling, "particles", {10, 20, 30}, 1.0, [&](const RigCommon&, const RigParams& p) {
+      const double n = p.get("particles");
+      ran.push_back(n);
+      if (n == 20) {
+        std::raise(SIGINT);
+        if (during_the_run) throw StoppedBySignal("piling rig stopped by SIGINT (Ctrl-C) at t = 0.1 s", SIGINT);
+      }
+      SweepPoint pt;
+      pt.result = 30 + n / 10;
+      return pt;
+    });
+  };
+  SweepResult r = sweep(true);
+  EXPECT_EQ(ran, (std::vector<double>{10, 20}));
+  EXPECT_EQ(r.signal, SIGINT);
+  ASSERT_EQ(r.points.size(), 2u);
+  EXPECT_TRUE(r.points[0].has_result());
+  EXPECT_TRUE(r.points[1].interrupted);
+  EXPECT_FALSE(r.points[1].has_result());
+  EXPECT_FALSE(r.points[1].failed());
+  EXPECT_EQ(r.failed(), 0u);
+  EXPECT_EQ(r.points[1].error, "interrupted: piling rig stopped by SIGINT (Ctrl-C) at t = 0.1 s");
+  EXPECT_EQ(r.not_run, (std::vector<double>{30}));
+  EXPECT_FALSE(r.stable_from.has_value());  // one result
+  nlohmann::json j = r.to_json();
+  EXPECT_EQ(j["interrupted"]["signal"], "SIGINT (Ctrl-C)");
+  EXPECT_EQ(j["interrupted"]["during"], 20);
+  EXPECT_EQ(j["interrupted"]["not_run"], nlohmann::json::array({30}));
+  EXPECT_EQ(j["points"][1]["interrupted"], true);
+  EXPECT_TRUE(j["points"][1]["result"].is_null());
+  EXPECT_EQ(j["points"][0]["interrupted"], false);
+  const fs::path dir = fs::temp_directory_path() / ("soydem_sweep_signal_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  write_sweep_csv(r, (dir / "s.csv").string());
+  std::ifstream in(dir / "s.csv");
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  ASSERT_EQ(lines.size(), 3u);
+  EXPECT_EQ(lines[1], "10,31,,true");
+  EXPECT_EQ(lines[2], "20,,interrupted: piling rig stopped by SIGINT (Ctrl-C) at t = 0.1 s,");
+  write_sweep_plot(r, (dir / "s.png").string());
+  EXPECT_TRUE(fs::exists(dir / "s.png"));
+  fs::remove_all(dir);
+  // The handler is gone with the sweep: SIGINT's default action is back.
+  struct sigaction now {};
+  sigaction(SIGINT, nullptr, &now);
+  EXPECT_EQ(now.sa_handler, SIG_DFL);
+
+  r = sweep(false);
+  EXPECT_EQ(ran, (std::vector<double>{10, 20}));
+  EXPECT_EQ(r.signal, SIGINT);
+  ASSERT_EQ(r.points.size(), 2u);
+  EXPECT_TRUE(r.points[1].has_result());
+  EXPECT_DOUBLE_EQ(r.points[1].result, 32.0);
+  EXPECT_EQ(r.not_run, (std::vector<double>{30}));
+  j = r.to_json();
+  EXPECT_TRUE(j["interrupted"]["during"].is_null());
+  ASSERT_TRUE(r.stable_from.has_value());
+  // Without a signal: "interrupted" is null, every value runs.
+  r = run_sweep("piling", c, piling, "particles", {10, 20}, 1.0, [](const RigCommon&, const RigParams&) {
+    SweepPoint pt;
+    pt.result = 30;
+    return pt;
+  });
+  EXPECT_EQ(r.signal, 0);
+  EXPECT_EQ(r.points.size(), 2u);
+  EXPECT_TRUE(r.to_json()["interrupted"].is_null());
+}
+
+// A signal that came between two runs is kept for the next one (a StopSignals inside another
+// does nothing): a rig's run started with it pending stops after its first step, writes its
+// summary.json and throws StoppedBySignal.
+TEST(RigsConfig, APendingStopSignalStopsTheNextRigRun) {
+  namespace fs = std::filesystem;
+  RigCommon c;
+  c.quick = true;
+  c.handle_signals = true;
+  c.threads = 1;
+  c.vtk = false;
+  c.pictures = false;
+  const fs::path dir = fs::temp_directory_path() / ("soydem_rig_signal_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  c.out_dir = dir.string();
+  RigParams p = piling_params("J-17", true);
+  p.set_value("particles", 5);
+  {
+    const StopSignals outer;
+    std::raise(SIGTERM);
+    EXPECT_EQ(stop_signal(), SIGTERM);
+    try {
+      run_piling(c, p);
+      FAIL() << "no StoppedBySignal";
+    } catch (const StoppedBySignal& e) {
+      EXPECT_EQ(e.signal(), SIGTERM);
+      EXPECT_NE(std::string(e.what()).find("piling rig stopped by SIGTERM at t = "), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("(step 1, settling), before its result"), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(stop_signal(), SIGTERM);  // still there for the caller
+  }
+  EXPECT_EQ(stop_signal(), 0);
+  const std::string summary = [&] {
+    std::ifstream in(dir / "summary.json");
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }();
+  EXPECT_NE(summary.find("signal SIGTERM"), std::string::npos) << summary;
+  fs::remove_all(dir);
 }
 
 // What must still end a sweep at once: a value the rig refuses (before any point runs: it
