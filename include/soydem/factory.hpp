@@ -26,6 +26,10 @@ struct PlacementRequest {
   std::vector<double> radii;   // bounding radius of each particle to place, in order
   Aabb region;                 // each whole bounding sphere must lie inside this box
   const std::vector<WallGroup>* walls = nullptr;  // at their initial poses; may be null
+  // Bodies already there (listed particles, earlier factories' particles): their bounding
+  // spheres, which the placed ones keep clear of as of each other.
+  std::vector<Vec3> occupied_centres;
+  std::vector<double> occupied_radii;
   std::uint64_t seed = 1;
   PlacementMethod method = PlacementMethod::Random;
   double gap = 0.0;            // extra clearance between spheres, as a fraction of r
@@ -38,9 +42,10 @@ struct Placement {
   Quat orientation{Quat::Identity()};
 };
 
-// Places every particle without overlaps (bounding spheres apart by at least gap*r and not
-// touching any wall; walls only forbid touching, the region decides which side of a wall
-// particles are on), with uniformly random orientations. Same request, same result.
+// Places every particle without overlaps (bounding spheres apart by at least gap*r, from each
+// other and from the occupied ones, and not touching any wall; walls only forbid touching, the
+// region decides which side of a wall particles are on), with uniformly random orientations.
+// Same request, same result.
 // Throws Error naming `what` when the region cannot hold them (never loops unbounded).
 std::vector<Placement> place_particles(const PlacementRequest& request);
 

@@ -172,6 +172,11 @@ std::vector<Placement> place_particles(const PlacementRequest& req) {
   }
   if (!(req.gap >= 0) || !std::isfinite(req.gap))
     throw Error(fmt::format("placing {}: the gap must be >= 0", req.what));
+  if (req.occupied_radii.size() != req.occupied_centres.size())
+    throw Error(fmt::format("placing {}: {} occupied centres but {} radii", req.what, req.occupied_centres.size(),
+                            req.occupied_radii.size()));
+  double occupied_r_max = 0;
+  for (double r : req.occupied_radii) occupied_r_max = std::max(occupied_r_max, r);
   if (req.region.empty() || !req.region.lo.allFinite() || !req.region.hi.allFinite())
     throw Error(fmt::format("placing {}: the region is empty or not finite", req.what));
   const Vec3 size = req.region.hi - req.region.lo;
@@ -184,7 +189,19 @@ std::vector<Placement> place_particles(const PlacementRequest& req) {
   const double fraction = volume / size.prod();
 
   std::mt19937_64 rng(req.seed);
-  SphereHash hash(2 * r_max * (1 + req.gap));
+  // A cell as wide as the farthest two spheres can be and still be too close, so that the
+  // neighbouring cells hold every sphere in the way.
+  SphereHash hash((r_max + std::max(r_max, occupied_r_max)) * (1 + req.gap));
+  // Only the occupied bodies near the region can be in the way.
+  const double reach = (r_max + occupied_r_max) * (1 + req.gap);
+  std::size_t in_the_way = 0;
+  for (std::size_t i = 0; i < req.occupied_centres.size(); ++i) {
+    const Vec3& c = req.occupied_centres[i];
+    if ((c.array() >= req.region.lo.array() - reach).all() && (c.array() <= req.region.hi.array() + reach).all()) {
+      hash.add(c, req.occupied_radii[i]);
+      ++in_the_way;
+    }
+  }
   std::vector<WallContact> scratch;
   out.reserve(n);
 
@@ -206,9 +223,10 @@ std::vector<Placement> place_particles(const PlacementRequest& req) {
       if (!placed)
         throw Error(fmt::format(
             "placing {}: no free place for particle {} of {} after {} random attempts (the "
-            "bounding spheres would fill {:.0f} % of the region; random placement jams near "
+            "bounding spheres would fill {:.0f} % of the region{}; random placement jams near "
             "35 %): enlarge the region, place fewer particles or use the lattice method",
-            req.what, i + 1, n, req.attempts_per_particle, 100 * fraction));
+            req.what, i + 1, n, req.attempts_per_particle, 100 * fraction,
+            in_the_way > 0 ? fmt::format(", and {} particles placed before are in or near it", in_the_way) : ""));
     }
     return out;
   }
@@ -245,15 +263,16 @@ std::vector<Placement> place_particles(const PlacementRequest& req) {
     Vec3 c = first + spacing * Vec3(ix, iy, iz);
     if (room > 0) c += Vec3(jitter(rng), jitter(rng), jitter(rng));
     for (int a = 0; a < 3; ++a) c[a] = std::clamp(c[a], req.region.lo[a] + r, req.region.hi[a] - r);
-    if (!clear_of_walls(req.walls, c, r, req.gap, scratch)) continue;
+    if ((in_the_way > 0 && !hash.free(c, r, req.gap)) || !clear_of_walls(req.walls, c, r, req.gap, scratch)) continue;
     out.push_back({c, random_orientation(rng)});
     ++next;
   }
   if (next < n)
     throw Error(fmt::format(
-        "placing {}: only {} of {} particles fit on the lattice clear of the walls: enlarge the "
+        "placing {}: only {} of {} particles fit on the lattice clear of the walls{}: enlarge the "
         "region or place fewer particles",
-        req.what, next, n));
+        req.what, next, n,
+        in_the_way > 0 ? fmt::format(" and of the {} particles placed before in or near the region", in_the_way) : ""));
   return out;
 }
 

@@ -116,6 +116,12 @@ void build_factories(const ConfigNode& factories, const std::optional<ConfigNode
     }
     req.radii.resize(tmpl.size());
     for (std::size_t i = 0; i < tmpl.size(); ++i) req.radii[i] = sim.templates()[tmpl[i]].bounding_radius;
+    // Clear of the bodies already there: the listed particles and the earlier factories'.
+    const BodyArrays& bodies = sim.bodies();
+    req.occupied_centres = bodies.position;
+    req.occupied_radii.resize(bodies.size());
+    for (std::size_t i = 0; i < bodies.size(); ++i)
+      req.occupied_radii[i] = sim.templates()[bodies.template_index[i]].bounding_radius;
     const std::vector<Placement> places = place_particles(req);
     // Placement orientations are uniform, so they can stand for the principal frame directly;
     // the bounding sphere is centred on the centre of mass.

@@ -80,6 +80,43 @@ TEST(Placement, LatticeFillsThePilingBox) {
   }
 }
 
+// Bodies already there (a listed particle, an earlier factory's): both methods keep clear of
+// them as of each other, here a large ball in the middle of the region and a row of small ones.
+TEST(Placement, BothMethodsKeepClearOfTheOccupiedSpheres) {
+  for (const PlacementMethod method : {PlacementMethod::Random, PlacementMethod::Lattice}) {
+    PlacementRequest req;
+    req.radii.assign(150, 0.003);
+    req.region.lo = Vec3(0, 0, 0);
+    req.region.hi = Vec3(0.06, 0.06, 0.06);
+    req.method = method;
+    req.gap = 0.05;
+    req.occupied_centres = {Vec3(0.03, 0.03, 0.03), Vec3(0.061, 0.01, 0.01)};  // the second just outside
+    req.occupied_radii = {0.012, 0.004};
+    for (int k = 0; k < 6; ++k) {
+      req.occupied_centres.push_back(Vec3(0.005 + 0.01 * k, 0.005, 0.055));
+      req.occupied_radii.push_back(0.002);
+    }
+    const auto p = place_particles(req);
+    expect_valid(p, req);
+    double closest = 1e9;
+    for (const auto& q : p)
+      for (std::size_t j = 0; j < req.occupied_centres.size(); ++j) {
+        const double need = (0.003 + req.occupied_radii[j]) * (1 + req.gap);
+        const double d = (q.position - req.occupied_centres[j]).norm();
+        ASSERT_GE(d, need - 1e-15) << (method == PlacementMethod::Random ? "random" : "lattice") << " body " << j;
+        closest = std::min(closest, d - need);
+      }
+    // The region is full enough that some particles lie close to the occupied ones: the check
+    // above is not passed by particles that all happen to be far away.
+    EXPECT_LT(closest, 0.003) << (method == PlacementMethod::Random ? "random" : "lattice");
+  }
+  PlacementRequest bad;
+  bad.radii = {0.001};
+  bad.region.hi = Vec3(0.01, 0.01, 0.01);
+  bad.occupied_centres = {Vec3::Zero()};
+  EXPECT_THROW(place_particles(bad), Error);  // a centre without a radius
+}
+
 TEST(Placement, TooSmallRegionFailsQuicklyWithError) {
   PlacementRequest req;
   req.radii.assign(500, 0.004);

@@ -119,3 +119,35 @@ TEST(FactoryRate, StartWithoutRateIsAnError) {
     EXPECT_NE(std::string(e.what()).find("hopper.yaml:15"), std::string::npos) << e.what();
   }
 }
+
+// Factories at the start keep clear of the bodies already there: the listed particles and the
+// earlier factories' (two fills of one region, a listed ball in it). Each used to be placed as
+// if it were alone, and the start check refused the overlaps.
+TEST(FactoryRate, FillsAtTheStartKeepClearOfListedParticlesAndEarlierFactories) {
+  std::string text = kHopper;
+  const std::string pour = text.substr(text.find("  - {name: pour"));
+  text.replace(text.find(pour), pour.size(),
+               "  - {name: first, template: ball, count: 60, method: lattice, region: {lo: [-0.02, -0.02, 0], hi: [0.02, 0.02, 0.05]}}\n"
+               "  - {name: second, template: ball, count: 60, method: lattice, region: {lo: [-0.02, -0.02, 0], hi: [0.02, 0.02, 0.05]}}\n"
+               "  - {name: third, template: ball, count: 30, region: {lo: [-0.02, -0.02, 0], hi: [0.02, 0.02, 0.05]}}\n"
+               "particles:\n  - {template: big, position: [0, 0, 0.025]}\n");
+  text.replace(text.find("templates:\n"), 11, "templates:\n  big: {material: grain, sphere: {radius: 8 mm}}\n");
+  Scenario sc = load_scenario_text(text, "fills.yaml");
+  const BodyArrays& b = sc.sim->bodies();
+  ASSERT_EQ(b.size(), 151u);
+  std::size_t close = 0;
+  for (std::size_t i = 0; i < b.size(); ++i)
+    for (std::size_t j = i + 1; j < b.size(); ++j) {
+      const double need = sc.sim->templates()[b.template_index[i]].bounding_radius +
+                          sc.sim->templates()[b.template_index[j]].bounding_radius;
+      const double d = (b.position[i] - b.position[j]).norm();
+      ASSERT_GE(d, need - 1e-15) << "bodies " << i << " and " << j;
+      close += d < need + 0.001;
+    }
+  EXPECT_GT(close, 20u);  // a dense fill: the check above bites
+  RunOptions ro;
+  ro.quiet = true;
+  ro.out_dir = (fs::temp_directory_path() / "soydem_factory_fills").string();
+  sc.duration = 1e-4;
+  EXPECT_NO_THROW(Runner(sc, ro).run());  // the start checks pass
+}
