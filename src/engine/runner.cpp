@@ -693,10 +693,28 @@ namespace {
 // How a body is named in the config: a listed particle by its key, any other by its id. Every
 // start check names particles this way (overlapping each other, inside or behind a wall,
 // coincident, too fast).
+// A factory's particle at the start by its factory: the bodies are made in that order (the
+// listed particles, then each factory without a rate, its `count` of them); a rate factory's
+// particles are made during the run and keep their ids only.
 std::string body_name(const Scenario& sc, std::int64_t id) {
   const auto it = sc.resolved.find("particles");
-  if (id >= 0 && it != sc.resolved.end() && it->is_array() && static_cast<std::size_t>(id) < it->size())
-    return fmt::format("'particles.{}' (body {})", id, id);
+  std::int64_t first = 0;
+  if (it != sc.resolved.end() && it->is_array()) {
+    if (id >= 0 && id < static_cast<std::int64_t>(it->size())) return fmt::format("'particles.{}' (body {})", id, id);
+    first = static_cast<std::int64_t>(it->size());
+  }
+  const auto f = sc.resolved.find("factories");
+  if (id >= first && f != sc.resolved.end() && f->is_array())
+    for (std::size_t k = 0; k < f->size(); ++k) {
+      const auto& fac = (*f)[k];
+      if (!fac.is_object() || !fac.contains("count") || !fac["count"].is_number()) break;
+      if (fac.contains("rate") && fac["rate"].is_number() && fac["rate"].get<double>() > 0) continue;
+      const auto count = fac["count"].get<std::int64_t>();
+      if (id < first + count)
+        return fmt::format("particle {} of factory '{}' ('factories.{}') (body {})", id - first,
+                           fac.value("name", std::string("?")), k, id);
+      first += count;
+    }
   return fmt::format("body {}", id);
 }
 

@@ -433,6 +433,20 @@ TEST(RunStart, SpeedAboveTheRunawayLimitIsAConfigErrorNotABlowUp) {
   EXPECT_EQ(m.find("time step"), std::string::npos) << m;
 }
 
+// A factory's particle is named by its factory, as a listed one by its key (it was "body 4").
+TEST(RunStart, AFactorysParticleIsNamedByItsFactory) {
+  const fs::path dir = runtest::temp_dir("start_fast_factory");
+  std::string yaml = ball_over_floor(0.03, "[0, 0, 0]", "  time_step: 1.0e-6\n");
+  yaml += "factories:\n"
+          "  - {name: later, template: ball, count: 2, rate: 100, region: {lo: [-0.04, -0.04, 0.05], hi: [0.04, 0.04, 0.09]}}\n"
+          "  - {name: calm, template: ball, count: 2, region: {lo: [-0.04, -0.04, 0.05], hi: [0.04, 0.04, 0.09]}}\n"
+          "  - {name: hasty, template: ball, count: 3, velocity: [0, 0, -150], region: {lo: [-0.04, -0.04, 0.05], hi: [0.04, 0.04, 0.09]}}\n";
+  const std::string m = start_error(yaml, dir);
+  EXPECT_NE(m.find("start.yaml: particle 0 of factory 'hasty' ('factories.2') (body 4) starts with a speed of 150 m/s"),
+            std::string::npos)
+      << m;
+}
+
 // Memory that runs out during a run (the contact lists of a compressed bed) ended the program
 // with std::bad_alloc ("internal error", or a crash): an Error saying what was being done, and
 // summary.json with it as ended_by. Its own type (OutOfMemoryError), so that a sweep stops at
