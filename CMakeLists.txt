@@ -9,6 +9,13 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 option(SOYDEM_NATIVE "Optimise for the build machine's CPU (-march=native)" ON)
+# AddressSanitizer + UndefinedBehaviorSanitizer for every target (a developer's build: about 3x
+# slower; docs/verification.md, "Memory and undefined-behaviour checks").
+option(SOYDEM_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+if(SOYDEM_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(yaml-cpp REQUIRED)

@@ -515,6 +515,10 @@ TEST(BrokenConfig, CliExitsWithStatusTwoAndNamesTheFile) {
 // through placing its particles (14 million spheres, 26 GB). The estimate refuses it before any
 // body is made, here under a 3 GB limit (ulimit -v) for 2 million spheres (about 3.9 GB).
 TEST(BrokenConfig, ScenarioBeyondTheMemoryIsRefusedBeforeAnyBodyIsMade) {
+#if defined(__SANITIZE_ADDRESS__)
+  GTEST_SKIP() << "AddressSanitizer reserves terabytes of address space at start: a program "
+                  "built with it cannot run under ulimit -v";
+#endif
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / "soydem_broken_memory";
   fs::create_directories(dir);
