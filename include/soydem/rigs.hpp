@@ -265,5 +265,8 @@ void write_sweep_csv(const SweepResult& r, const std::string& path);
 // The points that ran as a curve (an unreliable one as a hollow orange circle, off the curve);
 // failed values as red crosses on the x axis.
 void write_sweep_plot(const SweepResult& r, const std::string& path);
+// The plot's note under its title: the failed points, the unreliable ones, a stop by a signal
+// ("" when there is nothing to say).
+std::string sweep_plot_note(const SweepResult& r);
 
 }  // namespace soydem::rigs

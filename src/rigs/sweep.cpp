@@ -195,6 +195,20 @@ std::string axis_label(double v) { return fmt::format("{:.4g}", v); }
 
 }  // namespace
 
+std::string sweep_plot_note(const SweepResult& r) {
+  std::string notes;
+  // "Every point" only when each one failed: an interrupted point did not fail.
+  if (r.failed() > 0)
+    notes = r.failed() == r.points.size() ? fmt::format("every point failed ({}): no result to plot", r.failed())
+                                          : fmt::format("x: {} of {} points failed (no result)", r.failed(), r.points.size());
+  if (r.unreliable() > 0)
+    notes += fmt::format("{}o: {} unreliable (not in 'stable from')", notes.empty() ? "" : "   ", r.unreliable());
+  if (r.signal != 0)
+    notes += fmt::format("{}stopped by {}{}", notes.empty() ? "" : "   ", stop_signal_name(r.signal),
+                         r.not_run.empty() ? std::string() : fmt::format(", {} not run", r.not_run.size()));
+  return notes;
+}
+
 void write_sweep_plot(const SweepResult& r, const std::string& path) {
   const int W = 900, H = 560, left = 90, right = 30, top = 60, bottom = 80;
   cv::Mat img(H, W, CV_8UC3, cv::Scalar(255, 255, 255));
@@ -276,15 +290,7 @@ void write_sweep_plot(const SweepResult& r, const std::string& path) {
                                               unit.empty() ? "" : " " + unit, r.tolerance)
                                 : std::string());
   cv::putText(img, title, cv::Point(left, 30), cv::FONT_HERSHEY_SIMPLEX, 0.6, black, 1, cv::LINE_AA);
-  std::string notes;
-  if (r.failed() > 0)
-    notes = ran.empty() ? fmt::format("every point failed ({}): no result to plot", r.failed())
-                        : fmt::format("x: {} of {} points failed (no result)", r.failed(), r.points.size());
-  if (r.unreliable() > 0)
-    notes += fmt::format("{}o: {} unreliable (not in 'stable from')", notes.empty() ? "" : "   ", r.unreliable());
-  if (r.signal != 0)
-    notes += fmt::format("{}stopped by {}{}", notes.empty() ? "" : "   ", stop_signal_name(r.signal),
-                         r.not_run.empty() ? std::string() : fmt::format(", {} not run", r.not_run.size()));
+  const std::string notes = sweep_plot_note(r);
   if (!notes.empty())
     cv::putText(img, notes, cv::Point(left, 50), cv::FONT_HERSHEY_SIMPLEX, 0.5, r.failed() > 0 ? red : orange, 1,
                 cv::LINE_AA);

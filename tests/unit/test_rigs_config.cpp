@@ -398,3 +398,26 @@ TEST(RigsConfig, SweepStopsForARefusedValueAndForOutOfMemory) {
   EXPECT_THROW(run_sweep("piling", c, piling, "particles", {10}, 0.0, count), Error);
   EXPECT_EQ(runs, 2);
 }
+
+// The plot's note: "every point failed" only when each one did (it said so for one failed point
+// and one interrupted by Ctrl-C); the unreliable and the stop by a signal said after it.
+TEST(RigsConfig, SweepPlotNoteCountsFailedInterruptedAndUnreliablePoints) {
+  SweepResult r;
+  SweepPoint failed;
+  failed.error = "no angle";
+  SweepPoint interrupted;
+  interrupted.interrupted = true;
+  interrupted.error = "interrupted: stopped";
+  SweepPoint unreliable;
+  unreliable.reliable = false;
+  r.points = {failed, failed};
+  EXPECT_EQ(sweep_plot_note(r), "every point failed (2): no result to plot");
+  r.points = {failed, interrupted};
+  r.signal = SIGINT;
+  EXPECT_EQ(sweep_plot_note(r), "x: 1 of 2 points failed (no result)   stopped by SIGINT (Ctrl-C)");
+  r.points = {SweepPoint(), unreliable, failed};
+  r.signal = 0;
+  EXPECT_EQ(sweep_plot_note(r), "x: 1 of 3 points failed (no result)   o: 1 unreliable (not in 'stable from')");
+  r.points = {SweepPoint()};
+  EXPECT_EQ(sweep_plot_note(r), "");
+}
