@@ -21,6 +21,25 @@
 using namespace soydem;
 using namespace soydem::rigs;
 
+namespace {
+
+// The sweep's CSV as written (its lines), with its plot written beside it (checked to exist).
+std::vector<std::string> written_sweep_csv(const SweepResult& r, const std::string& tag) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / ("soydem_sweep_" + tag + "_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  write_sweep_csv(r, (dir / "s.csv").string());
+  std::ifstream in(dir / "s.csv");
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  write_sweep_plot(r, (dir / "s.png").string());
+  EXPECT_TRUE(fs::exists(dir / "s.png")) << tag;
+  fs::remove_all(dir);
+  return lines;
+}
+
+}  // namespace
+
 TEST(RigsConfig, ScreeningExportLoadsWithTheLoader) {
   RigCommon c;
   c.quick = true;
@@ -116,7 +135,6 @@ TEST(RigsConfig, StableFromAndCollisionCounter) {
 // CSV and plot lost. It is kept as failed now, and the sweep goes on (the rig's run replaced by
 // a stand-in that fails at 7 deg: no simulation).
 TEST(RigsConfig, SweepGoesOnAfterAFailedPointAndKeepsItsError) {
-  namespace fs = std::filesystem;
   RigCommon c;
   c.quick = true;
   std::vector<double> ran;
@@ -149,28 +167,19 @@ TEST(RigsConfig, SweepGoesOnAfterAFailedPointAndKeepsItsError) {
   EXPECT_DOUBLE_EQ(j["points"][0]["result"].get<double>(), 35.0);
 
   // The CSV keeps its columns and adds `error`: a failed point's result cell is empty.
-  const fs::path dir = fs::temp_directory_path() / ("soydem_sweep_failed_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  write_sweep_csv(r, (dir / "s.csv").string());
-  std::ifstream in(dir / "s.csv");
-  std::vector<std::string> lines;
-  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  // The plot (written with it): the points that ran, the failed one marked; and a sweep whose
+  // every point failed is drawn too (it threw "sweep plot: no points" for an empty sweep).
+  const std::vector<std::string> lines = written_sweep_csv(r, "failed");
   ASSERT_EQ(lines.size(), 5u);
   EXPECT_EQ(lines[0], "incline [deg],passing_percent,error,reliable");
   EXPECT_EQ(lines[1], "5,35,,true");
   EXPECT_EQ(lines[2], "7,,piling rig: no piling angle: the front view holds no pile,");
   EXPECT_EQ(lines[4], "11,29.5,,true");
-  // The plot: the points that ran, the failed one marked; and a sweep whose every point failed
-  // is drawn too (it threw "sweep plot: no points" for an empty sweep).
-  write_sweep_plot(r, (dir / "s.png").string());
-  EXPECT_TRUE(fs::exists(dir / "s.png"));
   const SweepResult none = run_sweep("screening", c, screening_params("J-17", true), "incline", {5, 7}, 2.0,
                                      [](const RigCommon&, const RigParams&) -> SweepPoint { throw Error("no"); });
   EXPECT_EQ(none.failed(), 2u);
   EXPECT_FALSE(none.stable_from.has_value());
-  write_sweep_plot(none, (dir / "none.png").string());
-  EXPECT_TRUE(fs::exists(dir / "none.png"));
-  fs::remove_all(dir);
+  EXPECT_EQ(written_sweep_csv(none, "none").size(), 3u);
   // A rig error with a brief form (the piling rig's "no piling angle"): the brief one for the
   // sweep's line, the full one kept for the CSV and JSON.
   const SweepResult brief = run_sweep("screening", c, screening_params("J-17", true), "incline", {5}, 2.0,
@@ -187,7 +196,6 @@ TEST(RigsConfig, SweepGoesOnAfterAFailedPointAndKeepsItsError) {
 // angle: it counted in "stable from" and could be named as the value from which the sweep is
 // stable, or be the last result the band is drawn around. It is kept and shown, and left out.
 TEST(RigsConfig, AnUnreliableAngleIsNoPointOfStableFrom) {
-  namespace fs = std::filesystem;
   RigCommon c;
   c.quick = true;
   const RigParams piling = piling_params("J-17", true);
@@ -217,18 +225,10 @@ TEST(RigsConfig, AnUnreliableAngleIsNoPointOfStableFrom) {
   EXPECT_EQ(j["points"][3]["reliable"], false);
   EXPECT_DOUBLE_EQ(j["points"][3]["result"].get<double>(), 35.0);
   EXPECT_EQ(j["points"][0]["reliable"], true);
-  const fs::path dir = fs::temp_directory_path() / ("soydem_sweep_unreliable_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  write_sweep_csv(r, (dir / "s.csv").string());
-  std::ifstream in(dir / "s.csv");
-  std::vector<std::string> lines;
-  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  const std::vector<std::string> lines = written_sweep_csv(r, "unreliable");
   ASSERT_EQ(lines.size(), 5u);
   EXPECT_EQ(lines[3], "300,28.5,,true");
   EXPECT_EQ(lines[4], "400,35,,false");
-  write_sweep_plot(r, (dir / "s.png").string());
-  EXPECT_TRUE(fs::exists(dir / "s.png"));
-  fs::remove_all(dir);
   // Fewer than two reliable results: no "stable from" (two results within 1 deg named 100).
   r = sweep({{100, {28, false}}, {200, {28.2, true}}}, {100, 200});
   EXPECT_FALSE(r.stable_from.has_value());
@@ -279,18 +279,10 @@ TEST(RigsConfig, SweepStoppedBySignalKeepsTheFinishedPoints) {
   EXPECT_EQ(j["points"][1]["interrupted"], true);
   EXPECT_TRUE(j["points"][1]["result"].is_null());
   EXPECT_EQ(j["points"][0]["interrupted"], false);
-  const fs::path dir = fs::temp_directory_path() / ("soydem_sweep_signal_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  write_sweep_csv(r, (dir / "s.csv").string());
-  std::ifstream in(dir / "s.csv");
-  std::vector<std::string> lines;
-  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  const std::vector<std::string> lines = written_sweep_csv(r, "signal");
   ASSERT_EQ(lines.size(), 3u);
   EXPECT_EQ(lines[1], "10,31,,true");
   EXPECT_EQ(lines[2], "20,,interrupted: piling rig stopped by SIGINT (Ctrl-C) at t = 0.1 s,");
-  write_sweep_plot(r, (dir / "s.png").string());
-  EXPECT_TRUE(fs::exists(dir / "s.png"));
-  fs::remove_all(dir);
   // The handler is gone with the sweep: SIGINT's default action is back.
   struct sigaction now {};
   sigaction(SIGINT, nullptr, &now);
