@@ -236,7 +236,10 @@ struct SweepResult {
   // not start. `points` ends with the interrupted one (interrupted()) when the signal came
   // during a point's run, with the last finished one when it came between two.
   int signal = 0;
-  std::vector<double> not_run;
+  std::vector<double> not_run;  // the values not started (a stop by a signal or out of memory)
+  // A sweep stopped because memory ran out (OutOfMemoryError from a point's run): its message,
+  // naming the point, which is kept as failed; empty when memory sufficed.
+  std::string out_of_memory;
   nlohmann::json to_json() const;
 };
 
@@ -254,8 +257,10 @@ std::size_t stable_from_index(const std::vector<double>& results, double toleran
 // as failed (SweepPoint::error; its brief form is printed on standard error) and the sweep goes on;
 // SIGINT/SIGTERM (with c.handle_signals, or within a StopSignals the caller holds) stop it:
 // the point whose run they stopped (StoppedBySignal) is kept as interrupted, the later values
-// are not run (SweepResult::signal, not_run), and the result is returned as usual; out of memory (OutOfMemoryError,
-// std::bad_alloc) stops it. `run_point` replaces the rig run (tests); empty: the rig.
+// are not run (SweepResult::signal, not_run), and the result is returned as usual; out of
+// memory (OutOfMemoryError) stops it too, the point kept as failed and the later values not run
+// (SweepResult::out_of_memory, not_run; the next point would run out as well), and a raw
+// std::bad_alloc is thrown on. `run_point` replaces the rig run (tests); empty: the rig.
 SweepResult run_sweep(const std::string& rig, const RigCommon& c, const RigParams& base, const std::string& param,
                       const std::vector<double>& values, double tolerance, const SweepPointRun& run_point = {});
 // Columns: the value, the metric, `error` (empty for a point that ran; a failed point's

@@ -164,6 +164,9 @@ CommandRegistrar reg("43-sweep", [](CLI::App& app) {
       fmt::print(stderr, "{}\n", stop_message(r, base));
       throw CLI::RuntimeError(128 + r.signal);
     }
+    if (!r.out_of_memory.empty())
+      throw OutOfMemoryError(fmt::format("{}; the points before it are in {}.csv and {}.json{}", r.out_of_memory, base,
+                                         base, r.not_run.empty() ? "" : fmt::format(" ({} not run)", r.not_run.size())));
     if (r.failed() > 0) throw Error(failure_message(r, c.out_dir, base));
   });
 });

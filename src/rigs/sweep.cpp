@@ -60,6 +60,8 @@ nlohmann::json SweepResult::to_json() const {
   } else {
     j["interrupted"] = nullptr;
   }
+  j["out_of_memory"] = out_of_memory.empty() ? nlohmann::json(nullptr)
+                                             : nlohmann::json{{"error", out_of_memory}, {"not_run", not_run}};
   return j;
 }
 
@@ -143,7 +145,10 @@ SweepResult run_sweep(const std::string& rig, const RigCommon& c, const RigParam
       pt.error_brief = fmt::format("interrupted by {}, no result", stop_signal_name(e.signal()));
       r.signal = e.signal();
     } catch (const OutOfMemoryError& e) {
-      throw OutOfMemoryError(fmt::format("sweep {} stopped at {}: {}", rig, named(values[i]), e.what()));
+      pt = SweepPoint();
+      pt.error = e.what();
+      pt.error_brief = "out of memory";
+      r.out_of_memory = fmt::format("sweep {} stopped at {}: {}", rig, named(values[i]), e.what());
     } catch (const RigRunError& e) {
       pt = SweepPoint();
       pt.error = *e.what() ? e.what() : "the run failed (no message)";
@@ -155,13 +160,13 @@ SweepResult run_sweep(const std::string& rig, const RigCommon& c, const RigParam
     pt.value = values[i];
     // Once per failed point, short: the full error goes into the CSV and JSON (it used to be
     // printed here, in the final error and, with --json, in the JSON on standard output).
-    if (pt.interrupted)
+    if (pt.interrupted || !r.out_of_memory.empty())
       fmt::print(stderr, "sweep {}: {}; the sweep stops\n", named(values[i]), pt.error_brief);
     else if (pt.failed())
       fmt::print(stderr, "sweep {}: failed ({}); going on with the next value\n", named(values[i]), pt.error_brief);
     else if (!c.quiet) fmt::print(stderr, "sweep {}: {} = {:.3f}\n", named(values[i]), r.metric, pt.result);
     r.points.push_back(std::move(pt));
-    if (r.signal != 0) {
+    if (r.signal != 0 || !r.out_of_memory.empty()) {
       r.not_run.assign(values.begin() + static_cast<std::ptrdiff_t>(i) + 1, values.end());
       break;
     }

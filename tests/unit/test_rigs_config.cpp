@@ -349,7 +349,8 @@ TEST(RigsConfig, APendingStopSignalStopsTheNextRigRun) {
 }
 
 // What must still end a sweep at once: a value the rig refuses (before any point runs: it
-// was found only when its turn came), and memory that runs out (it would again).
+// was found only when its turn came), and memory that runs out (it would again; the points
+// so far are kept and written).
 TEST(RigsConfig, SweepStopsForARefusedValueAndForOutOfMemory) {
   RigCommon c;
   c.quick = true;
@@ -372,15 +373,19 @@ TEST(RigsConfig, SweepStopsForARefusedValueAndForOutOfMemory) {
         << e.what();
   }
   EXPECT_EQ(runs, 0);
-  try {
-    run_sweep("piling", c, piling, "particles", {20, 30, 50}, 1.0, count);
-    FAIL() << "no error";
-  } catch (const OutOfMemoryError& e) {
-    EXPECT_NE(std::string(e.what()).find("sweep piling stopped at particles = 30: pile.yaml: out of memory"),
-              std::string::npos)
-        << e.what();
-  }
+  // Out of memory: the sweep stops there, the finished points and the failed one kept (they were
+  // lost: run_sweep threw, and no CSV or JSON was written).
+  const SweepResult oom = run_sweep("piling", c, piling, "particles", {20, 30, 50}, 1.0, count);
   EXPECT_EQ(runs, 2);  // 50 was not run
+  EXPECT_EQ(oom.out_of_memory, "sweep piling stopped at particles = 30: pile.yaml: out of memory while running, at step 3");
+  ASSERT_EQ(oom.points.size(), 2u);
+  EXPECT_TRUE(oom.points[0].has_result());
+  EXPECT_TRUE(oom.points[1].failed());
+  EXPECT_EQ(oom.not_run, std::vector<double>{50});
+  const nlohmann::json oj = oom.to_json();
+  EXPECT_EQ(oj["out_of_memory"]["error"], oom.out_of_memory);
+  EXPECT_EQ(oj["out_of_memory"]["not_run"], nlohmann::json::array({50}));
+  EXPECT_TRUE(run_sweep("piling", c, piling, "particles", {20}, 1.0, count).to_json()["out_of_memory"].is_null());
   runs = 0;
   EXPECT_THROW(run_sweep("piling", c, piling, "particles", {20, 40, 50}, 1.0, count), std::bad_alloc);
   EXPECT_EQ(runs, 2);
