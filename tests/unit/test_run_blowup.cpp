@@ -32,6 +32,29 @@ particles:
                      youngs_modulus, distance);
 }
 
+// The message of the Error the start check gives ("" when the run starts), failing on a blow-up.
+std::string start_error(Scenario& sc, const fs::path& dir, bool allow = false, RunReport* report = nullptr) {
+  RunOptions o{dir.string(), true};
+  if (allow) o.allow_initial_overlap = true;
+  Runner r(sc, o);
+  try {
+    const RunReport rep = r.run();
+    if (report) *report = rep;
+  } catch (const BlowUpError& e) {
+    ADD_FAILURE() << "must be refused before running, not blow up: " << e.what();
+  } catch (const Error& e) {
+    EXPECT_EQ(sc.sim->step_count(), 0);
+    return e.what();
+  }
+  return "";
+}
+
+std::string start_error(const std::string& yaml, const fs::path& dir, bool allow = false,
+                        RunReport* report = nullptr) {
+  Scenario sc = load_scenario_text(yaml, "start.yaml");
+  return start_error(sc, dir, allow, report);
+}
+
 TEST(RunBlowUp, NaNStopsTheRunAndKeepsTheLastGoodState) {
   const fs::path dir = runtest::temp_dir("blowup_nan");
   Scenario sc = load_scenario_text(runtest::pile_scenario(0.05, "  trajectories: 0.001\n"), "pile.yaml");
@@ -84,23 +107,15 @@ TEST(RunBlowUp, OverlappingStartIsRefusedWithAClearMessage) {
   const fs::path dir = runtest::temp_dir("blowup_overlap");
   // 0.008 apart with r = 0.005: overlap 2 mm = 40 % of the radius.
   Scenario sc = load_scenario_text(two_balls(0.008, 2e10), "balls.yaml");
-  Runner r(sc, RunOptions{dir.string(), true});
-  try {
-    r.run();
-    FAIL() << "no error";
-  } catch (const BlowUpError&) {
-    FAIL() << "must be refused before running, not blow up";
-  } catch (const Error& e) {
-    const std::string m = e.what();
-    EXPECT_NE(m.find("balls.yaml"), std::string::npos) << m;
-    EXPECT_NE(m.find("overlap at the start"), std::string::npos) << m;
-    EXPECT_NE(m.find("the worst: 'particles.0' (body 0) at (0, 0, 0) m and 'particles.1' (body 1) at (0.008, 0, 0) m "
-                     "overlap by 40 %"),
-              std::string::npos)
-        << m;
-    EXPECT_NE(m.find("allow_initial_overlap"), std::string::npos) << m;
-  }
-  EXPECT_EQ(sc.sim->step_count(), 0);
+  const std::string m = start_error(sc, dir);
+  ASSERT_FALSE(m.empty()) << "no error";
+  EXPECT_NE(m.find("balls.yaml"), std::string::npos) << m;
+  EXPECT_NE(m.find("overlap at the start"), std::string::npos) << m;
+  EXPECT_NE(m.find("the worst: 'particles.0' (body 0) at (0, 0, 0) m and 'particles.1' (body 1) at (0.008, 0, 0) m "
+                   "overlap by 40 %"),
+            std::string::npos)
+      << m;
+  EXPECT_NE(m.find("allow_initial_overlap"), std::string::npos) << m;
 }
 
 // The overlapping pair was named "bodies 1 and 2" (engine ids), while the wall check names the
@@ -110,19 +125,13 @@ TEST(RunBlowUp, OverlappingParticlesAreNamedByTheirConfigKeys) {
   // particles.0 apart; particles.1 and particles.2 7 mm apart with r = 5 mm: 3 mm = 60 %.
   Scenario sc = load_scenario_text(
       two_balls(0.02, 2e10) + "  - {template: ball, position: [0.027, 0, 0]}\n", "balls.yaml");
-  Runner r(sc, RunOptions{dir.string(), true});
-  try {
-    r.run();
-    FAIL() << "no error";
-  } catch (const Error& e) {
-    const std::string m = e.what();
-    EXPECT_NE(m.find("balls.yaml: 1 pair(s) of particles overlap at the start"), std::string::npos) << m;
-    EXPECT_NE(m.find("the worst: 'particles.1' (body 1) at (0.02, 0, 0) m and 'particles.2' (body 2) at (0.027, 0, 0) "
-                     "m overlap by 60 %"),
-              std::string::npos)
-        << m;
-  }
-  EXPECT_EQ(sc.sim->step_count(), 0);
+  const std::string m = start_error(sc, dir);
+  ASSERT_FALSE(m.empty()) << "no error";
+  EXPECT_NE(m.find("balls.yaml: 1 pair(s) of particles overlap at the start"), std::string::npos) << m;
+  EXPECT_NE(m.find("the worst: 'particles.1' (body 1) at (0.02, 0, 0) m and 'particles.2' (body 2) at (0.027, 0, 0) "
+                   "m overlap by 60 %"),
+            std::string::npos)
+      << m;
 }
 
 // Two clumps that overlap with several of their sub-spheres are one pair of particles: the count
@@ -143,15 +152,10 @@ particles:
   - {template: bean, position: [0, 0.005, 0]}
 )",
                                    "beans.yaml");
-  Runner r(sc, RunOptions{dir.string(), true});
-  try {
-    r.run();
-    FAIL() << "no error";
-  } catch (const Error& e) {
-    const std::string m = e.what();
-    EXPECT_NE(m.find("beans.yaml: 1 pair(s) of particles overlap at the start"), std::string::npos) << m;
-    EXPECT_GE(sc.sim->particle_contacts().size(), 4u);
-  }
+  const std::string m = start_error(sc, dir);
+  ASSERT_FALSE(m.empty()) << "no error";
+  EXPECT_NE(m.find("beans.yaml: 1 pair(s) of particles overlap at the start"), std::string::npos) << m;
+  EXPECT_GE(sc.sim->particle_contacts().size(), 4u);
 }
 
 // Two (or three) spheres at the same point: the contact code skips a pair at distance 0, so they
@@ -351,25 +355,6 @@ particles:
   - {{template: ball, position: [0, 0, {}], velocity: {}}}
 )",
                      extra, z, velocity);
-}
-
-// The message of the Error the start check gives ("" when the run starts), failing on a blow-up.
-std::string start_error(const std::string& yaml, const fs::path& dir, bool allow = false,
-                        RunReport* report = nullptr) {
-  Scenario sc = load_scenario_text(yaml, "start.yaml");
-  RunOptions o{dir.string(), true};
-  if (allow) o.allow_initial_overlap = true;
-  Runner r(sc, o);
-  try {
-    const RunReport rep = r.run();
-    if (report) *report = rep;
-  } catch (const BlowUpError& e) {
-    ADD_FAILURE() << "must be refused before running, not blow up: " << e.what();
-  } catch (const Error& e) {
-    EXPECT_EQ(sc.sim->step_count(), 0);
-    return e.what();
-  }
-  return "";
 }
 
 }  // namespace

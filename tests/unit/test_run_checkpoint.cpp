@@ -28,6 +28,18 @@ const double kDuration = 0.05;
 const double kSettledEnough = 0.045;  // the pile's bodies touch each other by then
 const std::string kOutputs = "  trajectories: 0.004\n  contacts: 0.01\n  vtk: 0.01\n";
 
+// A 0.01 s pile run in `dir` with a checkpoint every 0.005 s (and `outputs`): what the damage
+// and resume tests start from.
+void run_pile_with_checkpoints(const fs::path& dir, const std::string& outputs = "") {
+  Scenario sc = load_scenario_text(runtest::pile_scenario(0.01, outputs), "pile.yaml");
+  RunOptions o;
+  o.out_dir = dir.string();
+  o.quiet = true;
+  o.checkpoint_every = 0.005;
+  Runner r(sc, o);
+  r.run();
+}
+
 struct FinalState {
   std::vector<std::int64_t> id;
   std::vector<Vec3> position, velocity;
@@ -440,13 +452,7 @@ class CheckpointDamage : public ::testing::Test {
  protected:
   void SetUp() override {
     dir_ = runtest::temp_dir("ck_damage");
-    Scenario sc = load_scenario_text(runtest::pile_scenario(0.01), "pile.yaml");
-    RunOptions o;
-    o.out_dir = dir_.string();
-    o.quiet = true;
-    o.checkpoint_every = 0.005;
-    Runner r(sc, o);
-    r.run();
+    run_pile_with_checkpoints(dir_);
     good_ = runtest::read_text(dir_ / "checkpoint.bin");
     ASSERT_GT(good_.size(), 1000u);
   }
@@ -557,13 +563,7 @@ class ResumeCsv : public ::testing::Test {
  protected:
   void SetUp() override {
     run_ = runtest::temp_dir("ck_csv_run");
-    Scenario sc = load_scenario_text(runtest::pile_scenario(0.01, "  trajectories: 0.004\n"), "pile.yaml");
-    RunOptions o;
-    o.out_dir = run_.string();
-    o.quiet = true;
-    o.checkpoint_every = 0.005;
-    Runner r(sc, o);
-    r.run();
+    run_pile_with_checkpoints(run_, "  trajectories: 0.004\n");
     ASSERT_TRUE(fs::exists(run_ / "checkpoint.bin"));
     ASSERT_TRUE(fs::exists(run_ / "trajectories.csv"));
   }
