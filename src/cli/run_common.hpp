@@ -8,7 +8,6 @@
 #include <CLI/CLI.hpp>
 #include <fmt/core.h>
 
-#include <csignal>
 #include <cstdio>
 #include <string>
 
@@ -29,7 +28,7 @@ inline RunReport run_to_end(Runner& runner, const Scenario& sc, const std::strin
     std::fflush(stdout);
     fmt::print(stderr, "soydem {}: stopped by {} at t = {:.6g} s (step {}); checkpoint '{}'.\n"
                "  continue with: soydem run --resume {}\n",
-               command, r.signal == SIGINT ? "SIGINT (Ctrl-C)" : "SIGTERM", sc.sim->time(), sc.sim->step_count(),
+               command, stop_signal_name(r.signal), sc.sim->time(), sc.sim->step_count(),
                r.checkpoint, runner.out_dir());
     throw CLI::RuntimeError(128 + r.signal);
   }
