@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <new>
 
 namespace soydem::rigs {
 
@@ -149,6 +150,13 @@ SweepResult run_sweep(const std::string& rig, const RigCommon& c, const RigParam
       pt.error = e.what();
       pt.error_brief = "out of memory";
       r.out_of_memory = fmt::format("sweep {} stopped at {}: {}", rig, named(values[i]), e.what());
+    } catch (const std::bad_alloc&) {
+      // Outside the runner's steps (the rig's set-up: its seeds, their mass properties), which
+      // turns its own into OutOfMemoryError: the same stop, the points so far written.
+      pt = SweepPoint();
+      pt.error = "out of memory while setting up the run";
+      pt.error_brief = "out of memory";
+      r.out_of_memory = fmt::format("sweep {} stopped at {}: {}", rig, named(values[i]), pt.error);
     } catch (const RigRunError& e) {
       pt = SweepPoint();
       pt.error = *e.what() ? e.what() : "the run failed (no message)";

@@ -386,9 +386,16 @@ TEST(RigsConfig, SweepStopsForARefusedValueAndForOutOfMemory) {
   EXPECT_EQ(oj["out_of_memory"]["error"], oom.out_of_memory);
   EXPECT_EQ(oj["out_of_memory"]["not_run"], nlohmann::json::array({50}));
   EXPECT_TRUE(run_sweep("piling", c, piling, "particles", {20}, 1.0, count).to_json()["out_of_memory"].is_null());
+  // A raw std::bad_alloc (from a rig's set-up, outside the runner's steps) stops it the same way
+  // (it escaped run_sweep, and no file was written).
   runs = 0;
-  EXPECT_THROW(run_sweep("piling", c, piling, "particles", {20, 40, 50}, 1.0, count), std::bad_alloc);
+  const SweepResult raw = run_sweep("piling", c, piling, "particles", {20, 40, 50}, 1.0, count);
   EXPECT_EQ(runs, 2);
+  EXPECT_EQ(raw.out_of_memory, "sweep piling stopped at particles = 40: out of memory while setting up the run");
+  ASSERT_EQ(raw.points.size(), 2u);
+  EXPECT_TRUE(raw.points[0].has_result());
+  EXPECT_TRUE(raw.points[1].failed());
+  EXPECT_EQ(raw.not_run, std::vector<double>{50});
   // The sweep's own arguments, as before.
   EXPECT_THROW(run_sweep("piling", c, piling, "no-such", {1}, 1.0, count), Error);
   EXPECT_THROW(run_sweep("piling", c, piling, "particles", {}, 1.0, count), Error);
