@@ -182,6 +182,10 @@ struct DeckContactResult {
   std::size_t particles = 0;
   std::vector<std::size_t> collisions_per_particle;
   double simulated_time_s = 0, wall_time_s = 0;
+  // SIGINT/SIGTERM (with c.handle_signals, or a StopSignals the caller holds) stop the seed then
+  // running; the result is over the seeds that had finished (particles of requested).
+  int signal = 0;
+  std::size_t requested = 0;
   nlohmann::json to_json(const RigCommon& c) const;
 };
 

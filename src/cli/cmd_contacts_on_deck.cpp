@@ -25,14 +25,25 @@ CommandRegistrar reg("44-contacts-on-deck", [](CLI::App& app) {
       write_text_file(a->export_config, rigs::deck_contact_config(a->common, p, 0));
       return;
     }
+    const StopSignals stop_signals;  // SIGINT/SIGTERM: the finished seeds' results, then exit 128 + signal
     prepare_rig_out_dir(*a);
     const rigs::DeckContactResult r = rigs::run_deck_contacts(a->common, p, *count);
+    // Stopped by a signal: what the finished seeds gave, printed and written as usual, then said.
+    const auto say_if_stopped = [&] {
+      if (r.signal == 0) return exit_for_late_stop_signal("contacts-on-deck");
+      std::fflush(stdout);
+      fmt::print(stderr,
+                 "soydem contacts-on-deck: stopped by {} at seed {} of {}; the results above are over the {} "
+                 "seed(s) that had finished\n",
+                 stop_signal_name(r.signal), r.particles + 1, r.requested, r.particles);
+      throw CLI::RuntimeError(128 + r.signal);
+    };
     const std::string summary = r.to_json(a->common).dump(2);
     if (!a->common.out_dir.empty())
       io::write_file_atomically((std::filesystem::path(a->common.out_dir) / "summary.json").string(), summary + "\n");
     if (a->json) {
       fmt::print("{}\n", summary);
-      return;
+      return say_if_stopped();
     }
     fmt::print("contacts on the deck: {} {}, {} seeds, {} collisions\n", find_variety(a->common.variety).name,
                model_label(canonical_model_name(a->common.model)), r.particles, r.collisions);
@@ -41,6 +52,7 @@ CommandRegistrar reg("44-contacts-on-deck", [](CLI::App& app) {
       fmt::print("  {:14}  {:10}  {:6.1f} %\n", k, r.histogram[k],
                  r.collisions ? 100.0 * r.histogram[k] / r.collisions : 0.0);
     fmt::print("  simulated {:.3f} s in total, wall time {:.1f} s\n", r.simulated_time_s, r.wall_time_s);
+    say_if_stopped();
   });
 });
 

@@ -78,19 +78,28 @@ nlohmann::json DeckContactResult::to_json(const RigCommon& c) const {
   j["particles"] = particles;
   j["simulated_time_s"] = simulated_time_s;
   j["wall_time_s"] = wall_time_s;
+  j["interrupted"] = signal == 0 ? nlohmann::json(nullptr)
+                                 : nlohmann::json{{"signal", stop_signal_name(signal)},
+                                                  {"seeds_finished", particles},
+                                                  {"seeds_requested", requested}};
   return j;
 }
 
 DeckContactResult run_deck_contacts(const RigCommon& c, const RigParams& p, int particles) {
   if (particles < 1 || particles > 10000) throw Error("--particles: expected 1 to 10000 seeds");
   DeckContactResult res;
-  res.particles = static_cast<std::size_t>(particles);
+  res.requested = static_cast<std::size_t>(particles);
   const Quat qdeck(Eigen::AngleAxisd(p.get("incline") * kPi / 180, Vec3::UnitY()));
   const Pose deck{qdeck, Vec3::Zero()};
   const double length = p.get("box-length") + p.get("perforated-length");
   const double below = -(p.get("deck-thickness") + p.get("sink-depth"));
   const auto t0 = std::chrono::steady_clock::now();
+  const StopSignals signals(c.handle_signals);
   for (int i = 0; i < particles; ++i) {
+    if (const int sig = stop_signal(); sig != 0) {  // between two seeds' runs
+      res.signal = sig;
+      break;
+    }
     Scenario sc = detail::load_rig(deck_contact_config(c, p, i), fmt::format("contacts-on-deck seed {}", i + 1));
     Simulation& sim = *sc.sim;
     int deck_group = 0;
@@ -98,7 +107,10 @@ DeckContactResult run_deck_contacts(const RigCommon& c, const RigParams& p, int 
     std::set<int> touching;
     const double v_rest = p.get("rest-speed");
     detail::WorkDir dir("");
-    Runner runner(sc, detail::quiet_run_options(sc, c, dir));
+    RunOptions ro = detail::quiet_run_options(sc, c, dir);
+    ro.handle_signals = c.handle_signals;
+    ro.checkpoint_on_signal = false;  // a seed's run is not resumed: the seed is dropped
+    Runner runner(sc, ro);
     auto observe = [&](const Simulation& s) {
       touching.clear();
       for (const auto& wc : s.wall_contacts())
@@ -113,8 +125,12 @@ DeckContactResult run_deck_contacts(const RigCommon& c, const RigParams& p, int 
       if (s.time() > 0.1 && detail::at_rest(s, v_rest)) return "at rest";
       return "";
     };
-    runner.run(stop, observe);
+    if (const RunReport rep = runner.run(stop, observe); rep.signal != 0) {
+      res.signal = rep.signal;  // this seed's collisions are cut short: not counted
+      break;
+    }
     counter.finish();
+    ++res.particles;
     res.simulated_time_s += sim.time();
     res.collisions_per_particle.push_back(counter.collisions().size());
     for (int peak : counter.collisions()) {

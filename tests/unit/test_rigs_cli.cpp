@@ -3,6 +3,7 @@
 #include "soydem/rigs.hpp"
 #include "unit/run_test_support.hpp"
 
+#include <fmt/core.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -243,6 +244,41 @@ TEST_F(RigsCli, SigtermStopsAPilingRunWithItsSummary) {
       << out;
   const nlohmann::json s = nlohmann::json::parse(runtest::read_text(out_dir / "summary.json"));
   EXPECT_NE(s["ended_by"].get<std::string>().find("signal SIGTERM"), std::string::npos) << s["ended_by"];
+}
+
+// contacts-on-deck ended at once on Ctrl-C, with nothing printed or written. Now the seed then
+// running is dropped, the finished seeds' histogram is printed (here --json) and written, with
+// "interrupted", and the program exits with 128 + SIGINT. How many seeds finish before the
+// signal depends on the machine; the counts must agree whatever it is.
+TEST_F(RigsCli, SigintStopsContactsOnDeckWithTheFinishedSeeds) {
+  const fs::path out_dir = dir_ / "deck";
+  const pid_t pid = start_soydem({"contacts-on-deck", "--quick", "--particles", "10000", "--run-time", "0.02",
+                                  "--threads", "1", "--json", "--out", out_dir.string()},
+                                 dir_ / "log.txt");
+  ASSERT_GT(pid, 0);
+  const bool started = wait_for_path(out_dir, pid, 60);
+  if (started) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    ::kill(pid, SIGINT);
+  }
+  const int status = wait_for_exit(pid, 60);
+  const std::string out = runtest::read_text(dir_ / "log.txt");
+  ASSERT_TRUE(started) << out;
+  EXPECT_EQ(status, 128 + SIGINT) << out;
+  const nlohmann::json j = last_json(out.substr(0, out.rfind("\n}\n") + 3));  // the message after it
+  ASSERT_TRUE(j.is_object()) << out;
+  EXPECT_EQ(j["interrupted"]["signal"], "SIGINT (Ctrl-C)");
+  EXPECT_EQ(j["interrupted"]["seeds_requested"], 10000);
+  const std::size_t finished = j["interrupted"]["seeds_finished"].get<std::size_t>();
+  EXPECT_LT(finished, 10000u);
+  EXPECT_EQ(j["particles"], finished);
+  EXPECT_EQ(j["collisions_per_particle"].size(), finished);
+  EXPECT_NE(out.find(fmt::format("soydem contacts-on-deck: stopped by SIGINT (Ctrl-C) at seed {} of 10000; the "
+                                 "results above are over the {} seed(s) that had finished",
+                                 finished + 1, finished)),
+            std::string::npos)
+      << out;
+  EXPECT_EQ(nlohmann::json::parse(runtest::read_text(out_dir / "summary.json")), j);
 }
 
 TEST_F(RigsCli, ScreeningWithTheLinearLaw) {
