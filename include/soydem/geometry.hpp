@@ -83,13 +83,25 @@ struct Twist {
 
 // Prescribed motion: a sequence of segments, each active on [start, end), with a constant
 // linear velocity and a constant angular velocity about a pivot fixed in the group's local
-// frame. Outside all segments the group is at rest. The empty motion is "stationary".
+// frame, or an oscillation (a vibrating sieve, a shaker). Outside all segments the group is at
+// rest. The empty motion is "stationary".
 struct MotionSegment {
   double start = 0;
   double end = 1e300;
   Vec3 velocity{Vec3::Zero()};
   Vec3 angular_velocity{Vec3::Zero()};
   Vec3 pivot_local{Vec3::Zero()};
+  // Oscillation (frequency > 0; then no constant velocities), tau the time since `start`, w = 2 pi f:
+  // the pivot displaced along each world axis i by amplitude_i (sin(w tau + phase_i) - sin phase_i),
+  // and the group turned about `axis` (world, through the pivot) by
+  // angular_amplitude (sin(w tau + angular_phase) - sin angular_phase). Both start from zero.
+  double frequency = 0;                 // Hz
+  Vec3 amplitude{Vec3::Zero()};         // m
+  Vec3 phase{Vec3::Zero()};             // rad, per axis
+  double angular_amplitude = 0;         // rad
+  Vec3 axis{Vec3::UnitZ()};             // unit
+  double angular_phase = 0;             // rad
+  bool oscillates() const { return frequency > 0; }
 };
 
 class Motion {
@@ -101,6 +113,9 @@ class Motion {
   static Motion constant_velocity(const Vec3& velocity);
   static Motion rotation(const Vec3& pivot_local, const Vec3& angular_velocity,
                          double start = 0, double end = 1e300);
+  // A translational vibration: displacement amplitude_i (sin(2 pi f (t - start) + phase_i) - sin phase_i).
+  static Motion vibration(const Vec3& amplitude, double frequency, const Vec3& phase = Vec3::Zero(),
+                          double start = 0, double end = 1e300);
 
   bool stationary() const { return segments_.empty(); }
   // Pose at time t, starting from `initial` at t = 0.

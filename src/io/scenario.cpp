@@ -265,6 +265,46 @@ std::string absolute_path(const std::string& p) {
   return ec ? p : a.lexically_normal().string();
 }
 
+// An oscillating segment (docs/config.md, "motion"): a vibrating sieve or shaker.
+MotionSegment read_oscillation(const ConfigNode& s) {
+  for (const char* k : {"velocity", "angular_velocity", "distance"})
+    if (s.has(k))
+      s.at(k).fail("an oscillation (frequency or period) has no constant velocity or distance: give that motion in a "
+                   "segment of its own, before or after it in time");
+  s.check_keys({"start", "end", "frequency", "period", "amplitude", "phase_deg", "angular_amplitude_deg", "axis",
+                "angular_phase_deg", "pivot"});
+  MotionSegment m;
+  m.start = s.number("start", 0.0);
+  m.end = s.number("end", 1e300);
+  if (!(m.end > m.start)) s.fail("a motion segment needs end > start");
+  if (s.has("frequency") && s.has("period")) s.fail("give the oscillation's frequency or its period, not both");
+  m.frequency = s.has("frequency") ? s.positive("frequency") : 1.0 / s.positive("period");
+  if (!std::isfinite(m.frequency)) s.at("period").fail("the period is too short");
+  auto degrees = [](const ConfigNode& a) { return a.as_angle_deg() * kPi / 180; };
+  if (s.has("amplitude")) m.amplitude = s.length_vec3("amplitude");
+  if (const auto ph = s.find("phase_deg")) {
+    if (ph->is_scalar()) m.phase = Vec3::Constant(degrees(*ph));
+    else if (ph->is_sequence() && ph->items().size() == 3)
+      for (int i = 0; i < 3; ++i) m.phase[i] = degrees(ph->items()[static_cast<std::size_t>(i)]);
+    else ph->fail("expected one phase for the three axes, or a list of three [x, y, z] (degrees)");
+  }
+  if (s.has("angular_amplitude_deg")) {
+    m.angular_amplitude = degrees(s.at("angular_amplitude_deg"));
+    const Vec3 axis = s.vec3("axis", Vec3::Zero());
+    if (!(axis.norm() > 0) || !axis.allFinite())
+      s.at(s.has("axis") ? "axis" : "angular_amplitude_deg")
+          .fail("an angular oscillation needs a non-zero 'axis' [x, y, z] (world axes, through the pivot)");
+    m.axis = axis.normalized();
+  } else if (s.has("axis") || s.has("angular_phase_deg")) {
+    s.fail("'axis' and 'angular_phase_deg' belong to an angular oscillation: give 'angular_amplitude_deg' too");
+  }
+  if (s.has("angular_phase_deg")) m.angular_phase = degrees(s.at("angular_phase_deg"));
+  m.pivot_local = s.vec3("pivot", Vec3::Zero());
+  if (m.amplitude == Vec3::Zero() && m.angular_amplitude == 0)
+    s.fail("an oscillation needs an 'amplitude' [x, y, z] (m) or an 'angular_amplitude_deg' that is not zero");
+  return m;
+}
+
 Motion read_motion(const ConfigNode& n) {
   auto segment = [](const ConfigNode& s) {
     if (s.has("distance")) {
@@ -280,6 +320,7 @@ Motion read_motion(const ConfigNode& n) {
         s.fail(e.what());
       }
     }
+    if (s.has("frequency") || s.has("period")) return std::vector<MotionSegment>{read_oscillation(s)};
     s.check_keys({"start", "end", "velocity", "angular_velocity", "pivot"});
     MotionSegment m;
     m.start = s.number("start", 0.0);

@@ -95,3 +95,107 @@ TEST(Motion, RejectsBadSegments) {
   bad.end = 1;
   EXPECT_THROW(Motion({bad}), Error);
 }
+
+// Oscillations (a vibrating sieve): the closed-form displacement, its derivative as the twist,
+// and rest after the segment.
+TEST(Motion, VibrationFollowsItsSineAndStopsAtTheEnd) {
+  const Vec3 amplitude(2e-3, 0, 1e-3), phase(0, 0, kPi / 2);  // circular in x-z when the two are equal
+  const double f = 15, start = 0.1, end = 0.1 + 4.25 / f;
+  const Motion m = Motion::vibration(amplitude, f, phase, start, end);
+  Pose p0;
+  p0.translation = Vec3(0.3, 0.1, -0.2);
+  p0.rotation = Quat(Eigen::AngleAxisd(0.4, Vec3::UnitY()));
+  const double w = 2 * kPi * f;
+  for (double t : {0.05, 0.1, 0.123, 0.2, 0.31, end - 1e-6}) {
+    const double tau = std::max(0.0, t - start);
+    Vec3 expected;
+    for (int i = 0; i < 3; ++i) expected[i] = amplitude[i] * (std::sin(w * tau + phase[i]) - std::sin(phase[i]));
+    const Pose p = m.pose_at(t, p0);
+    EXPECT_NEAR((p.translation - p0.translation - expected).norm(), 0, 1e-15) << "t=" << t;
+    EXPECT_NEAR(p.rotation.angularDistance(p0.rotation), 0, 1e-15);
+    if (t >= start) {
+      Vec3 v;
+      for (int i = 0; i < 3; ++i) v[i] = amplitude[i] * w * std::cos(w * tau + phase[i]);
+      EXPECT_NEAR((m.twist_at(t, p).linear - v).norm(), 0, 1e-14) << "t=" << t;
+    }
+  }
+  // After 4.25 periods: x at +A (sin(pi/2) - 0), z at A (sin(2 pi 4.25 + pi/2) - 1) = -A; then at rest there.
+  const Pose after = m.pose_at(10.0, p0);
+  EXPECT_NEAR((after.translation - p0.translation - Vec3(2e-3, 0, -1e-3)).norm(), 0, 1e-14);
+  EXPECT_NEAR(m.twist_at(10.0, after).linear.norm(), 0, 1e-15);
+  // Whole periods bring it back.
+  EXPECT_NEAR((m.pose_at(start + 3 / f, p0).translation - p0.translation).norm(), 0, 1e-14);
+}
+
+TEST(Motion, AngularOscillationTurnsAboutItsAxisThroughThePivot) {
+  MotionSegment s;
+  s.frequency = 4;
+  s.angular_amplitude = 0.05;  // rad
+  s.axis = Vec3(0, 1, 0);
+  s.pivot_local = Vec3(0.2, 0, 0);
+  const Motion m({s});
+  Pose p0;  // identity: local = world
+  for (double t : {0.01, 0.07, 0.2}) {
+    const double angle = 0.05 * std::sin(2 * kPi * 4 * t);
+    const Pose p = m.pose_at(t, p0);
+    EXPECT_NEAR((p.to_world(s.pivot_local) - s.pivot_local).norm(), 0, 1e-15);  // the pivot stays
+    // A point 0.1 m from the pivot along x swings about y.
+    const Vec3 x = p.to_world(Vec3(0.3, 0, 0));
+    EXPECT_NEAR((x - (s.pivot_local + 0.1 * Vec3(std::cos(angle), 0, -std::sin(angle)))).norm(), 0, 1e-15) << t;
+    const Twist tw = m.twist_at(t, p);
+    EXPECT_NEAR((tw.angular - Vec3(0, 0.05 * 2 * kPi * 4 * std::cos(2 * kPi * 4 * t), 0)).norm(), 0, 1e-14);
+  }
+}
+
+TEST(Motion, OscillationTwistMatchesFiniteDifferencesOfPose) {
+  MotionSegment a;  // translation and rotation together, started before t = 0 (only the part after 0 moves it)
+  a.start = -0.013;
+  a.end = 0.4;
+  a.frequency = 12;
+  a.amplitude = Vec3(3e-3, -1e-3, 2e-3);
+  a.phase = Vec3(0.3, 1.0, -0.5);
+  a.angular_amplitude = 0.08;
+  a.axis = Vec3(1, 2, -1).normalized();
+  a.angular_phase = 0.7;
+  a.pivot_local = Vec3(0.05, -0.02, 0.1);
+  MotionSegment b;  // then a constant turn
+  b.start = 0.5;
+  b.end = 0.9;
+  b.angular_velocity = Vec3(0, 0, 1.5);
+  const Motion m({b, a});
+  Pose p0;
+  p0.translation = Vec3(0.1, 0.2, 0.3);
+  p0.rotation = Quat(Eigen::AngleAxisd(0.7, Vec3(1, 1, 0).normalized()));
+  EXPECT_NEAR((m.pose_at(0.0, p0).translation - p0.translation).norm(), 0, 1e-15);  // starts where it is
+  const Vec3 body_points[] = {Vec3(0, 0, 0), Vec3(0.1, -0.05, 0.2), Vec3(-0.3, 0.1, 0.05)};
+  const double h = 1e-6;
+  for (double t : {0.01, 0.1, 0.17, 0.33, 0.6, 0.85}) {
+    const Pose now = m.pose_at(t, p0);
+    const Twist tw = m.twist_at(t, now);
+    const Pose before = m.pose_at(t - h, p0), after = m.pose_at(t + h, p0);
+    for (const Vec3& xl : body_points) {
+      const Vec3 fd = (after.to_world(xl) - before.to_world(xl)) / (2 * h);
+      EXPECT_NEAR((tw.velocity_at(now.to_world(xl)) - fd).norm(), 0, 1e-7) << "t=" << t;
+    }
+  }
+}
+
+TEST(Motion, RejectsBadOscillations) {
+  EXPECT_THROW(Motion::vibration(Vec3(0, 0, 1e-3), 0), Error);
+  EXPECT_THROW(Motion::vibration(Vec3::Zero(), 10), Error);
+  EXPECT_THROW(Motion::vibration(Vec3(0, 0, std::nan("")), 10), Error);
+  MotionSegment s;
+  s.frequency = 10;
+  s.amplitude = Vec3(0, 0, 1e-3);
+  s.velocity = Vec3(0, 0, 1);
+  EXPECT_THROW(Motion({s}), Error);  // constant velocity and oscillation in one segment
+  s.velocity = Vec3::Zero();
+  s.frequency = -1;
+  EXPECT_THROW(Motion({s}), Error);
+  s.frequency = 10;
+  s.angular_amplitude = 0.1;
+  s.axis = Vec3(0, 0, 2);  // not a unit vector
+  EXPECT_THROW(Motion({s}), Error);
+  s.axis = Vec3(0, 0, 1);
+  EXPECT_NO_THROW(Motion({s}));
+}
