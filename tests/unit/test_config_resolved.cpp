@@ -116,7 +116,7 @@ TEST(ResolvedConfig, PathsAreAbsolute) {
 }
 
 // A scenario using most sections (presets, a model template with a size distribution,
-// factories, a moving wall, sinks, regions) run twice: from its text and from its resolved
+// factories, a moving wall and an oscillating one, sinks, regions) run twice: from its text and from its resolved
 // config. The runs must agree bit for bit.
 TEST(ResolvedConfig, TheResolvedConfigReproducesTheRun) {
   const char* text = R"(simulation:
@@ -128,7 +128,8 @@ templates:
   ball: {material: soybean, sphere: {radius: 3.3 mm}}
 walls:
   - {name: box, type: box, lo: [-0.03, -0.03, 0], hi: [0.03, 0.03, 0.1], faces: [x-, x+, y-, y+],
-     material: organic-glass}
+     material: organic-glass, motion: {frequency: 30, amplitude: [1 mm, 0, 0.5 mm], phase_deg: [0, 0, 90],
+     angular_amplitude_deg: 2, axis: [0, 0, 1], angular_phase_deg: 45}}
   - name: floor
     type: rectangle
     center: [0, 0, 0]
@@ -186,6 +187,8 @@ outputs:
   EXPECT_EQ(s1["config"]["factories"][0]["size_distribution"]["truncation_sd"], 2.5);
   EXPECT_EQ(s1["config"]["factories"][1]["name"], "factory1");
   EXPECT_EQ(s1["config"]["presets"][0], "J-17");
+  EXPECT_EQ(s1["config"]["walls"][0]["motion"]["angular_phase_deg"], 45.0);
+  EXPECT_EQ(s1["config"]["walls"][0]["motion"]["amplitude"], nlohmann::json::array({0.001, 0.0, 0.0005}));
 }
 
 // An STL has no unit and the default is metres: a mesh exported in millimetres is 1000x too
