@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <memory>
+#include <string>
 
 namespace soydem::testing {
 
@@ -27,6 +28,13 @@ inline PairCoefficients coefficients(double restitution, double friction, double
   c.friction = friction;
   c.rolling_friction = rolling;
   return c;
+}
+
+// The index of the wall group named `name`; -1 when there is none.
+inline int group_index(const Simulation& sim, const std::string& name) {
+  for (std::size_t g = 0; g < sim.wall_groups().size(); ++g)
+    if (sim.wall_groups()[g].name == name) return static_cast<int>(g);
+  return -1;
 }
 
 inline int add_plane(Simulation& sim, int material, const Vec3& point, const Vec3& normal) {

@@ -7,6 +7,23 @@
 
 using namespace soydem;
 
+namespace {
+// The twist's velocity of a few points of the group against central differences of the pose.
+void expect_twist_matches_pose(const Motion& m, const Pose& p0, std::initializer_list<double> times) {
+  const Vec3 body_points[] = {Vec3(0, 0, 0), Vec3(0.1, -0.05, 0.2), Vec3(-0.3, 0.1, 0.05)};
+  const double h = 1e-6;
+  for (double t : times) {
+    const Pose now = m.pose_at(t, p0);
+    const Twist tw = m.twist_at(t, now);
+    const Pose before = m.pose_at(t - h, p0), after = m.pose_at(t + h, p0);
+    for (const Vec3& xl : body_points) {
+      const Vec3 fd = (after.to_world(xl) - before.to_world(xl)) / (2 * h);
+      EXPECT_NEAR((tw.velocity_at(now.to_world(xl)) - fd).norm(), 0, 1e-7) << "t=" << t;
+    }
+  }
+}
+}  // namespace
+
 TEST(Motion, StationaryKeepsInitialPose) {
   Motion m;
   Pose p0;
@@ -68,17 +85,7 @@ TEST(Motion, TwistMatchesFiniteDifferencesOfPose) {
   Pose p0;
   p0.translation = Vec3(0.1, 0.2, 0.3);
   p0.rotation = Quat(Eigen::AngleAxisd(0.7, Vec3(1, 1, 0).normalized()));
-  const Vec3 body_points[] = {Vec3(0, 0, 0), Vec3(0.1, -0.05, 0.2), Vec3(-0.3, 0.1, 0.05)};
-  const double h = 1e-6;
-  for (double t : {0.2, 0.33, 0.45, 0.65, 0.8, 0.95}) {
-    const Pose now = m.pose_at(t, p0);
-    const Twist tw = m.twist_at(t, now);
-    const Pose before = m.pose_at(t - h, p0), after = m.pose_at(t + h, p0);
-    for (const Vec3& xl : body_points) {
-      const Vec3 fd = (after.to_world(xl) - before.to_world(xl)) / (2 * h);
-      EXPECT_NEAR((tw.velocity_at(now.to_world(xl)) - fd).norm(), 0, 1e-7) << "t=" << t;
-    }
-  }
+  expect_twist_matches_pose(m, p0, {0.2, 0.33, 0.45, 0.65, 0.8, 0.95});
 }
 
 TEST(Motion, RejectsBadSegments) {
@@ -167,17 +174,7 @@ TEST(Motion, OscillationTwistMatchesFiniteDifferencesOfPose) {
   p0.translation = Vec3(0.1, 0.2, 0.3);
   p0.rotation = Quat(Eigen::AngleAxisd(0.7, Vec3(1, 1, 0).normalized()));
   EXPECT_NEAR((m.pose_at(0.0, p0).translation - p0.translation).norm(), 0, 1e-15);  // starts where it is
-  const Vec3 body_points[] = {Vec3(0, 0, 0), Vec3(0.1, -0.05, 0.2), Vec3(-0.3, 0.1, 0.05)};
-  const double h = 1e-6;
-  for (double t : {0.01, 0.1, 0.17, 0.33, 0.6, 0.85}) {
-    const Pose now = m.pose_at(t, p0);
-    const Twist tw = m.twist_at(t, now);
-    const Pose before = m.pose_at(t - h, p0), after = m.pose_at(t + h, p0);
-    for (const Vec3& xl : body_points) {
-      const Vec3 fd = (after.to_world(xl) - before.to_world(xl)) / (2 * h);
-      EXPECT_NEAR((tw.velocity_at(now.to_world(xl)) - fd).norm(), 0, 1e-7) << "t=" << t;
-    }
-  }
+  expect_twist_matches_pose(m, p0, {0.01, 0.1, 0.17, 0.33, 0.6, 0.85});
 }
 
 TEST(Motion, RejectsBadOscillations) {

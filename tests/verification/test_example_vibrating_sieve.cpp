@@ -6,6 +6,7 @@
 //    would not);
 //  - the regions' counts add up to all seeds, nothing is NaN, and seeds pass.
 #include "soydem/config.hpp"
+#include "support/scene.hpp"
 #include "soydem/runner.hpp"
 #include "soydem/shapes_wall.hpp"
 
@@ -19,6 +20,7 @@
 #include <unistd.h>
 
 using namespace soydem;
+using soydem::testing::group_index;
 namespace fs = std::filesystem;
 
 namespace {
@@ -26,11 +28,6 @@ const std::string kExample = std::string(SOYDEM_SOURCE_DIR) + "/examples/vibrati
 constexpr double kStart = 0.25, kDuration = 0.45, kFrequency = 12, kAmplitude = 2e-3;
 constexpr int kSeeds = 40;
 
-int group_index(const Simulation& sim, const std::string& name) {
-  for (std::size_t g = 0; g < sim.wall_groups().size(); ++g)
-    if (sim.wall_groups()[g].name == name) return static_cast<int>(g);
-  return -1;
-}
 }  // namespace
 
 TEST(ExampleVibratingSieve, SeedsPassOnlyThroughTheHolesOfTheVibratingSieve) {

@@ -8,6 +8,7 @@
 //    roll) across a floor: once the impact transient has died out the clump moves at the
 //    pusher's speed and the pusher carries the sliding friction mu m g.
 #include "soydem/config.hpp"
+#include "support/scene.hpp"
 
 #include <fmt/core.h>
 #include <gtest/gtest.h>
@@ -16,6 +17,7 @@
 #include <cstdio>
 
 using namespace soydem;
+using soydem::testing::group_index;
 
 namespace {
 
@@ -31,11 +33,6 @@ interactions:
   - {materials: [grain, steel], restitution: 0.5, friction: 0.3}
 )";
 
-int group_index(const Simulation& sim, const std::string& name) {
-  for (std::size_t g = 0; g < sim.wall_groups().size(); ++g)
-    if (sim.wall_groups()[g].name == name) return static_cast<int>(g);
-  return -1;
-}
 
 }  // namespace
 
