@@ -304,7 +304,15 @@ void run_model(const ModelArgs& a) {
   }
   if (!a.csv.empty()) fmt::print("\nwrote {} (x,y,z,r in mm)\n", a.csv);
   if (!a.png.empty()) fmt::print("wrote {}\n", a.png);
-  if (!a.vtk.empty()) fmt::print("wrote {} (ParaView: Glyph filter, sphere, scale by 'radius', factor 2)\n", a.vtk);
+  if (!a.vtk.empty()) {
+    // A sphere glyph scaled by 'radius' (the largest semi-axis) would draw an ellipsoid's
+    // bounding sphere: the ellipsoid file is drawn by the Tensor Glyph of its 'shape' tensor.
+    if (models.front().ellipsoid)
+      fmt::print("wrote {} (ParaView: Tensor Glyph filter, tensors 'shape', sphere, extract eigenvalues, factor 2)\n",
+                 a.vtk);
+    else
+      fmt::print("wrote {} (ParaView: Glyph filter, sphere, scale by 'radius', factor 2)\n", a.vtk);
+  }
 }
 
 const CommandRegistrar registrar("model", [](CLI::App& app) {

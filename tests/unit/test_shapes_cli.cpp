@@ -8,6 +8,7 @@
 #include <array>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <sys/wait.h>
 
 using namespace soydem;
@@ -124,6 +125,26 @@ TEST(ShapesCli, CsvPngAndUserTable) {
   EXPECT_EQ(run("model --spheres-csv " + csv).status, 2);
   std::remove(csv.c_str());
   std::remove(png.c_str());
+}
+
+// --vtk names the ParaView filter that draws the file: the Glyph of 'radius' for sub-spheres,
+// the Tensor Glyph of 'shape' for the ellipsoid (a sphere glyph of its 'radius', the largest
+// semi-axis, drew the bounding sphere; the message used to say so for both).
+TEST(ShapesCli, VtkNamesTheGlyphThatDrawsTheModel) {
+  const std::string dir = ::testing::TempDir();
+  const std::string spheres = dir + "/soydem_cli_yan13.vtu", ell = dir + "/soydem_cli_ellipsoid.vtu";
+  CliRun r = run("model --variety J-17 --model yan-13 --vtk " + spheres);
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("Glyph filter, sphere, scale by 'radius', factor 2"), std::string::npos) << r.out;
+  r = run("model --variety J-17 --model ellipsoid --vtk " + ell);
+  ASSERT_EQ(r.status, 0) << r.out;
+  EXPECT_NE(r.out.find("Tensor Glyph filter, tensors 'shape'"), std::string::npos) << r.out;
+  EXPECT_EQ(r.out.find("scale by 'radius'"), std::string::npos) << r.out;
+  std::ifstream f(ell);
+  const std::string text((std::istreambuf_iterator<char>(f)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("Name=\"shape\""), std::string::npos);
+  std::remove(spheres.c_str());
+  std::remove(ell.c_str());
 }
 
 TEST(ShapesCli, AllModelsSideBySide) {
