@@ -60,6 +60,12 @@ void run_command(const RunArgs& a) {
   std::string out = a.out;
   std::string checkpoint;
   if (!a.resume.empty()) {
+    // A checkpoint continues the run of its own config: a changed value would not continue it
+    // (the config hash check refused it, saying "use --resume alone" to a user who had).
+    if (!sets.empty())
+      throw Error(fmt::format("--set {}={}: --set cannot be combined with --resume: a run continues with the config "
+                              "stored in its checkpoint; drop --set, or start a new run with it",
+                              sets.front().first, sets.front().second));
     const CheckpointFile f = read_checkpoint(a.resume);
     checkpoint = f.path;
     // The config comes from the checkpoint unless a scenario is named (then it must match). Its
@@ -131,7 +137,7 @@ CommandRegistrar reg("20-run", [](CLI::App& app) {
                   "from the checkpoint");
   cmd->add_option("--out", args->out, "Output folder (default: the config's outputs.directory; with --resume: DIR)");
   cmd->add_option("--set", args->sets, "Override a config value: KEY=VALUE (dotted key, YAML value); repeatable");
-  cmd->add_option("--threads", args->threads, "OpenMP threads (default: all cores)")->check(CLI::Range(0, 1024));
+  cmd->add_option("--threads", args->threads, "OpenMP threads (default: simulation.threads of the config, whose default 0 is all cores)")->check(CLI::Range(0, 1024));
   cmd->add_option("--checkpoint-every", args->checkpoint_every,
                   "Write a checkpoint every SECONDS of simulated time (default: outputs.checkpoint, else only on "
                   "Ctrl-C / SIGTERM)")

@@ -220,6 +220,40 @@ TEST(RunCli, InterruptThenResumeGivesTheUninterruptedResult) {
   EXPECT_NE(corrupt.output.find((dir / "resumed/checkpoint.bin").string()), std::string::npos) << corrupt.output;
 }
 
+// --set with --resume: refused as such (it used to be refused as "a different config", telling
+// the user who had given --resume alone to resume "with 'soydem run --resume' alone").
+TEST(RunCli, SetWithResumeIsRefusedAsSuch) {
+  const fs::path dir = runtest::temp_dir("cli_resume_set");
+  runtest::write_text(dir / "pile.yaml", runtest::pile_scenario(0.02));
+  const auto first = runtest::run_command(fmt::format("'{}' run '{}' --out '{}' --checkpoint-every 0.01 --quiet", kBin,
+                                                      (dir / "pile.yaml").string(), (dir / "a").string()),
+                                          dir / "log_first.txt");
+  ASSERT_EQ(first.status, 0) << first.output;
+  ASSERT_TRUE(fs::exists(dir / "a/checkpoint.bin"));
+  const auto r = runtest::run_command(
+      fmt::format("'{}' run --resume '{}' --set simulation.duration=0.04 --quiet", kBin, (dir / "a").string()),
+      dir / "log_set.txt");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("error: --set simulation.duration=0.04: --set cannot be combined with --resume"),
+            std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("alone"), std::string::npos) << r.output;
+  // Without --set the same checkpoint resumes.
+  const auto ok = runtest::run_command(fmt::format("'{}' run --resume '{}' --quiet", kBin, (dir / "a").string()),
+                                       dir / "log_ok.txt");
+  EXPECT_EQ(ok.status, 0) << ok.output;
+  fs::remove_all(dir);
+}
+
+// --threads says where its default comes from: the config's simulation.threads (docs/running.md).
+TEST(RunCli, ThreadsHelpNamesTheConfigDefault) {
+  const fs::path dir = runtest::temp_dir("cli_threads_help");
+  const auto r = runtest::run_command(fmt::format("'{}' run --help", kBin), dir / "log.txt");
+  EXPECT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("simulation.threads"), std::string::npos) << r.output;
+  fs::remove_all(dir);
+}
+
 TEST(RunCli, BlowUpExitsWithStatus4AndOverlapWith2) {
   const fs::path dir = runtest::temp_dir("cli_blowup");
   runtest::write_text(dir / "balls.yaml", R"(simulation:
