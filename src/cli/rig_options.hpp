@@ -31,8 +31,9 @@ inline void add_rig_common_options(CLI::App* cmd, RigCliArgs& a, const char* def
                                    const char* out_help = "Output folder (VTK, PNG, summary.json)") {
   a.common.out_dir = default_out;
   cmd->add_option("--variety", a.common.variety, "Variety preset: S-42, J-17, Z-39")->capture_default_str();
-  cmd->add_option("--model", a.common.model, "Particle model: 1b, 4b, yan-5, yan-9, yan-13, lv-*, xu-*")
-      ->capture_default_str();
+  std::string models;  // every name build_model takes (the ellipsoid too), as soydem model --list
+  for (const auto& n : model_names()) models += (models.empty() ? "" : ", ") + n;
+  cmd->add_option("--model", a.common.model, "Particle model: " + models)->capture_default_str();
   cmd->add_option("--contact", a.common.contact, "Contact law: hertz | linear")->capture_default_str();
   cmd->add_option("--multi-contact", a.common.multi_contact, "Multiple sub-sphere contacts: sum | restitution")
       ->capture_default_str();

@@ -1,6 +1,7 @@
 // The rig commands end to end on tiny runs: a screening sweep, the linear contact law in
 // both rigs, and `soydem run` on an exported rig config.
 #include "soydem/rigs.hpp"
+#include "soydem/shapes.hpp"
 #include "unit/run_test_support.hpp"
 
 #include <fmt/core.h>
@@ -91,6 +92,17 @@ const std::string kTinyScreening =
     "--quick --particles 4 --settle-time 0.04 --run-time 0.04 --no-vtk --no-pictures --json";
 
 }  // namespace
+
+// Every rig command's --help lists every particle model, the true ellipsoid included (it listed
+// "lv-*, xu-*" and no ellipsoid, which docs/rig-piling.md runs with --model ellipsoid).
+TEST_F(RigsCli, HelpListsEveryParticleModel) {
+  for (const char* command : {"piling", "screening", "sweep", "contacts-on-deck"}) {
+    const auto r = soydem(std::string(command) + " --help");
+    EXPECT_EQ(r.status, 0) << command << ": " << r.output;
+    for (const auto& name : soydem::model_names())
+      EXPECT_NE(r.output.find(name + (name == "ellipsoid" ? "" : ",")), std::string::npos) << command << ": " << name;
+  }
+}
 
 TEST_F(RigsCli, ScreeningSweepOverIncline) {
   const auto r = soydem("sweep screening --param incline --values 9,13deg " + kTinyScreening + " --out '" +
