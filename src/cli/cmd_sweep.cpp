@@ -13,7 +13,8 @@
 namespace soydem::cli {
 namespace {
 
-// "5,7,9,11deg": an item without a unit takes the unit of the last item that has one.
+// "5,7,9,11deg": an item without a unit takes the unit of the last item that has one
+// ("6.6mm,7.0,7.4": all mm; only the list's last item was looked at, so 7.0 and 7.4 were metres).
 std::vector<double> parse_values(const std::string& list, const std::string& unit) {
   std::vector<std::string> items;
   std::stringstream ss(list);
@@ -24,16 +25,18 @@ std::vector<double> parse_values(const std::string& list, const std::string& uni
     items.push_back(it);
   }
   if (items.empty()) throw Error("--values: give a comma-separated list, e.g. 5,7,9,11deg");
+  auto has_unit = [](const std::string& it) {
+    return !it.empty() && !std::isdigit(static_cast<unsigned char>(it.back())) && it.back() != '.';
+  };
   std::string suffix;
-  const std::string& last = items.back();
-  std::size_t k = last.size();
-  while (k > 0 && !std::isdigit(static_cast<unsigned char>(last[k - 1])) && last[k - 1] != '.') --k;
-  suffix = last.substr(k);
-  std::vector<double> v;
-  for (auto& it : items) {
-    const bool has_unit = !it.empty() && !std::isdigit(static_cast<unsigned char>(it.back())) && it.back() != '.';
-    v.push_back(rigs::parse_param_value(has_unit ? it : it + suffix, unit, "--values"));
+  for (auto it = items.rbegin(); it != items.rend() && suffix.empty(); ++it) {
+    if (!has_unit(*it)) continue;
+    std::size_t k = it->size();
+    while (k > 0 && !std::isdigit(static_cast<unsigned char>((*it)[k - 1])) && (*it)[k - 1] != '.') --k;
+    suffix = it->substr(k);
   }
+  std::vector<double> v;
+  for (auto& it : items) v.push_back(rigs::parse_param_value(has_unit(it) ? it : it + suffix, unit, "--values"));
   // "Stable from" reads the results in the order given: the values must run one way, each once.
   auto shown = [&](double x) { return rigs::format_param_value(x, unit); };
   for (std::size_t i = 1; i < v.size(); ++i)

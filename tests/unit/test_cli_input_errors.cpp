@@ -219,6 +219,13 @@ TEST_F(CliInput, SweepToleranceConflictsAndValueOrder) {
   expect_refused(sweep + " --values 5,7,5deg", {"--values", "twice"});
   expect_refused(sweep + " --values 9,5,7deg", {"--values", "sorted"});
   expect_refused(sweep + " --values 5,9,7deg", {"--values", "sorted"});
+  // A value without a unit takes the unit of the last value that has one, wherever it stands
+  // (docs/sweeps.md): 7.8mm,7.8 is 7.8 mm twice (the second was 7.8 in the unit of the list's
+  // last item, none, so metres); 8mm,7,7.5 is 8, 7, 7.5 mm, out of order (it was 8 mm, 7 m, 7.5 m).
+  const std::string aperture =
+      "sweep screening --param aperture" + kTiny + " --particles 2 --out '" + dir_.string() + "'";
+  expect_refused(aperture + " --values 7.8mm,7.8", {"--values", "7.8 mm is given twice"});
+  expect_refused(aperture + " --values 8mm,7,7.5", {"--values", "sorted", "7.5 mm after 7 mm"});
 }
 
 TEST_F(CliInput, NegativeSeedAndBadDemoDurationAreRefusedAtTheOption) {
