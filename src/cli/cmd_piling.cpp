@@ -24,6 +24,8 @@ void print_piling(const rigs::PilingResult& r, const rigs::RigCommon& c, const r
   fmt::print("  simulated {:.3f} s in {} steps (dt {:.3g} s), wall time {:.1f} s\n", r.simulated_time_s, r.steps,
              r.time_step_s, r.wall_time_s);
   if (!r.front_view_png.empty()) fmt::print("  images: {}, {}\n", r.front_view_png, r.fit_png);
+  fmt::print("{}", rig_output_line(c, {"summary.json", "front_view.png", "front_view_fit.png", "snapshot_settled.png",
+                                      "snapshot_mid.png", "snapshot_end.png", "series.pvd"}));
 }
 
 CommandRegistrar reg("41-piling", [](CLI::App& app) {

@@ -15,11 +15,13 @@ void print_screening(const rigs::ScreeningResult& r, const rigs::RigCommon& c, c
   for (int z = 0; z < 5; ++z)
     fmt::print("  {:<14} {:6} {:8.2f} %\n", z < 4 ? fmt::format("{} (passed)", z + 1) : std::string("5 (on deck)"),
                r.zones_count[z], r.zones_percent[z]);
-  fmt::print("  passing         {:6} {:8.2f} %\n",
+  fmt::print("  {:<14} {:6} {:8.2f} %\n", "passing",
              r.zones_count[0] + r.zones_count[1] + r.zones_count[2] + r.zones_count[3], r.passing_percent);
   fmt::print("  settled: {} at t = {:.3f} s; flow ended by: {}\n", r.settle_ended_by, r.settle_time_s, r.ended_by);
   fmt::print("  simulated {:.3f} s in {} steps (dt {:.3g} s), wall time {:.1f} s\n", r.simulated_time_s, r.steps,
              r.time_step_s, r.wall_time_s);
+  fmt::print("{}", rig_output_line(c, {"summary.json", "snapshot_settled.png", "snapshot_mid.png", "snapshot_end.png",
+                                         "series.pvd"}));
 }
 
 CommandRegistrar reg("40-screening", [](CLI::App& app) {

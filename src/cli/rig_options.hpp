@@ -11,6 +11,7 @@
 #include <fmt/core.h>
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <memory>
@@ -89,6 +90,17 @@ inline void exit_for_late_stop_signal(const char* command) {
                stop_signal_name(sig));
     throw CLI::RuntimeError(128 + sig);
   }
+}
+
+// The last line of a rig's table: where its files are, naming those of `files` that the run
+// wrote (a snapshot that came after the end of the run is not there; --no-pictures, --no-vtk).
+inline std::string rig_output_line(const rigs::RigCommon& c, const std::vector<std::string>& files) {
+  if (c.out_dir.empty()) return "";
+  std::string what;
+  for (const auto& f : files)
+    if (std::filesystem::exists(std::filesystem::path(c.out_dir) / f))
+      what += (what.empty() ? "" : ", ") + f + (f == "series.pvd" ? " (ParaView)" : "");
+  return fmt::format("  output: {}/ ({})\n", c.out_dir, what);
 }
 
 inline void write_text_file(const std::string& path, const std::string& text) {

@@ -306,6 +306,30 @@ TEST_F(RigsCli, ScreeningWithTheLinearLaw) {
   EXPECT_EQ(s["results"]["contact"], "linear");
 }
 
+// The screening table says where its files are: a first-time user was not told that the
+// pictures and the ParaView series went to out-screening/ (the piling table named its images).
+// Its "passing" row lines up with the zone rows.
+TEST_F(RigsCli, ScreeningTableNamesTheOutputFolder) {
+  const std::string tiny = "screening --quick --particles 4 --settle-time 0.04 --run-time 0.04 --threads 1 ";
+  auto r = soydem(tiny + "--out '" + (dir_ / "a").string() + "'");
+  ASSERT_EQ(r.status, 0) << r.output;
+  // snapshot_mid.png (0.3 s after the opening) is not named: this run ended 0.04 s after it.
+  EXPECT_NE(r.output.find("  output: " + (dir_ / "a").string() +
+                          "/ (summary.json, snapshot_settled.png, snapshot_end.png, series.pvd (ParaView))\n"),
+            std::string::npos)
+      << r.output;
+  EXPECT_TRUE(fs::exists(dir_ / "a" / "series.pvd"));
+  EXPECT_TRUE(fs::exists(dir_ / "a" / "snapshot_end.png"));
+  EXPECT_FALSE(fs::exists(dir_ / "a" / "snapshot_mid.png"));
+  const auto zone = r.output.find("  5 (on deck)"), passing = r.output.find("  passing");
+  ASSERT_NE(zone, std::string::npos) << r.output;
+  ASSERT_NE(passing, std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find('%', zone) - zone, r.output.find('%', passing) - passing) << r.output;
+  r = soydem(tiny + "--no-vtk --no-pictures --out '" + (dir_ / "b").string() + "'");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("  output: " + (dir_ / "b").string() + "/ (summary.json)\n"), std::string::npos) << r.output;
+}
+
 TEST_F(RigsCli, ExportedConfigsRunWithSoydemRun) {
   for (const std::string rig : {"screening", "piling"}) {
     const fs::path cfg = dir_ / (rig + ".yaml");
@@ -342,6 +366,11 @@ TEST_F(RigsCli, PilingFlagsAnAngleOfAFewSeedsAsUnreliable) {
   EXPECT_LT(std::min(r2l, r2r), 0.5);
   EXPECT_EQ(res["warnings"].size(), static_cast<std::size_t>((r2l < 0.5) + (r2r < 0.5)));
   EXPECT_DOUBLE_EQ(res["params"]["min-r2"]["value"].get<double>(), 0.5);
+  // The table ends with where the files are (pictures, no series with --no-vtk).
+  const std::string line = r.output.substr(r.output.find("  output: "));
+  EXPECT_EQ(line.rfind("  output: " + (dir_ / "five").string() + "/ (summary.json, front_view.png, ", 0), 0u)
+      << r.output;
+  EXPECT_NE(line.find("snapshot_end.png)\n"), std::string::npos) << r.output;  // no series.pvd with --no-vtk
 
   // One seed: no slope to fit at all. An error naming what to change, and the results kept.
   r = soydem(tiny + "--particles 1 --out '" + (dir_ / "one").string() + "'");
