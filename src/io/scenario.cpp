@@ -185,6 +185,15 @@ void apply_override(YAML::Node root, const std::string& path, const std::string&
       if (last) cur[idx] = value_node;
       else chain.push_back(cur[idx]);
     } else {
+      const std::string& next = last ? key : parts[i + 1];
+      // A list item of a section the config does not have (`particles.0.velocity` without
+      // `particles:`): a map {0: ...} was made, and the loader said "'particles': expected a
+      // list" without naming the override.
+      if (!last && !cur[key].IsDefined() && !next.empty() &&
+          std::all_of(next.begin(), next.end(), [](char c) { return c >= '0' && c <= '9'; }))
+        throw fail(at + "." + next, fmt::format("the config has no '{}', so it has no item {}: add the list to the file "
+                                                "(--set adds keys of sections, not list items)",
+                                                at, next));
       if (last) cur[key] = value_node;
       else chain.push_back(cur[key]);
     }

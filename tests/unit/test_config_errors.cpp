@@ -479,6 +479,12 @@ TEST(BrokenConfig, AnOverrideThatCannotBeAppliedIsNamed) {
                        "and 16); remove one"),
             std::string::npos)
       << twice;
+  // A list item of a list the config does not have: named as the override (it was "base.yaml:
+  // 'sinks': expected a list", which did not say that the override made it a map).
+  const std::string no_list = message_of("sinks.0.name", "drain");
+  EXPECT_NE(no_list.find("base.yaml, --set sinks.0.name=drain: 'sinks.0': the config has no 'sinks', so it has no item 0"),
+            std::string::npos)
+      << no_list;
   // Still fine: a new key in a new section, a list item by index.
   EXPECT_NO_THROW(load_scenario_text(kBase, "base.yaml", {{"outputs.directory", "elsewhere"}}));
   EXPECT_NO_THROW(load_scenario_text(kBase, "base.yaml", {{"particles.0.velocity", "[0, 0, 1]"}}));
