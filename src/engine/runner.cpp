@@ -1140,7 +1140,16 @@ void Runner::resume(const std::string& checkpoint_path_in) {
       const int part = r.get<std::int32_t>();
       const std::string group = r.get_str();
       const std::string name = r.get_str();
-      impl_->pvd->add(t, (fs::path(out_dir_) / file).string(), part, group, name);
+      // The series is continued, so its frames must be here: resumed into another folder
+      // (--out), the message was "'.../series.pvd': data set '...' does not exist".
+      const fs::path frame = fs::path(out_dir_) / file;
+      std::error_code ec;
+      if (!fs::exists(frame, ec))
+        throw Error(fmt::format("cannot resume: the ParaView series of the checkpoint lists '{}', which is not in "
+                                "'{}': resume in the run's own folder (the default of --resume), or in a copy of "
+                                "all of it",
+                                file, out_dir_));
+      impl_->pvd->add(t, frame.string(), part, group, name);
     }
   }
   const auto seed = r.get<std::uint64_t>();

@@ -245,6 +245,32 @@ TEST(RunCli, SetWithResumeIsRefusedAsSuch) {
   fs::remove_all(dir);
 }
 
+// --resume DIR --out OTHER continues the run's files in OTHER, so they must be there: refused
+// naming the missing frame of the series (it said "'OTHER/series.pvd': data set '...' does not
+// exist"); into a copy of the run's folder it resumes.
+TEST(RunCli, ResumeIntoAFolderWithoutTheRunsFilesIsExplained) {
+  const fs::path dir = runtest::temp_dir("cli_resume_out");
+  runtest::write_text(dir / "pile.yaml", runtest::pile_scenario(0.02, "  vtk: 0.01\n"));
+  const auto first = runtest::run_command(fmt::format("'{}' run '{}' --out '{}' --checkpoint-every 0.01 --quiet", kBin,
+                                                      (dir / "pile.yaml").string(), (dir / "a").string()),
+                                          dir / "log_first.txt");
+  ASSERT_EQ(first.status, 0) << first.output;
+  const auto r = runtest::run_command(
+      fmt::format("'{}' run --resume '{}' --out '{}' --quiet", kBin, (dir / "a").string(), (dir / "b").string()),
+      dir / "log_b.txt");
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("error: cannot resume: the ParaView series of the checkpoint lists 'particles_00000.vtu', "
+                          "which is not in '" + (dir / "b").string() + "'"),
+            std::string::npos)
+      << r.output;
+  fs::copy(dir / "a", dir / "c", fs::copy_options::recursive);
+  const auto ok = runtest::run_command(
+      fmt::format("'{}' run --resume '{}' --out '{}' --quiet", kBin, (dir / "a").string(), (dir / "c").string()),
+      dir / "log_c.txt");
+  EXPECT_EQ(ok.status, 0) << ok.output;
+  fs::remove_all(dir);
+}
+
 // --threads says where its default comes from: the config's simulation.threads (docs/running.md).
 TEST(RunCli, ThreadsHelpNamesTheConfigDefault) {
   const fs::path dir = runtest::temp_dir("cli_threads_help");
