@@ -86,12 +86,17 @@ std::map<std::string, TemplateParser>& template_sources() {
 
 // yaml-cpp keeps both entries of a key written twice in one map and finds the first: a
 // second `duration:` or a second `contact:` section had no effect. Refused with both lines.
-// A map reached twice through an alias is checked once (by its position in the file).
+// A map or a list reached twice through an alias is checked once (by its position in the file):
+// lists of aliases of lists, each ten times the last ("billion laughs"), were walked alias by
+// alias, 10^24 visits for 25 lines, and the load never ended.
 // `file` begins the message: "FILE:LINE: ..." for a file, or as it is (no line) for a --set value
 // (`in_file` false), whose place is its columns.
 void check_duplicate_keys(const YAML::Node& node, const std::string& path, const std::string& file,
                           std::set<std::pair<int, int>>& seen_maps, bool in_file = true) {
   if (node.IsSequence()) {
+    // Negative positions keep lists apart from maps in the one set.
+    const YAML::Mark mark = node.Mark();
+    if (mark.line >= 0 && !seen_maps.insert({-1 - mark.pos, mark.line}).second) return;
     for (std::size_t i = 0; i < node.size(); ++i)
       check_duplicate_keys(node[i], path.empty() ? std::to_string(i) : fmt::format("{}.{}", path, i), file, seen_maps,
                            in_file);

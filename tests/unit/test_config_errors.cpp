@@ -3,6 +3,7 @@
 #include "soydem/config.hpp"
 
 #include <gtest/gtest.h>
+#include <fmt/core.h>
 
 #include <chrono>
 #include <cstdio>
@@ -365,6 +366,31 @@ TEST(BrokenConfig, BaseConfigIsValid) {
 
 // Box corners took only plain numbers ("-50 mm" was "expected a number") where every other
 // length takes a unit: walls, regions, sinks and factory regions now take both.
+// Lists of aliases of lists, each ten times the one before ("billion laughs"): the check for
+// keys written twice walked every alias of a list again, 10^24 visits, and the load never ended.
+// Each list is now checked once, as maps were; the unknown key is the error, at once.
+TEST(BrokenConfig, AliasesOfAliasesOfListsLoadAtOnce) {
+  std::string bomb = "lol0: &a0 [x, x, x, x, x, x, x, x, x, x]\n";
+  for (int i = 1; i < 25; ++i) {
+    bomb += fmt::format("lol{}: &a{} [", i, i);
+    for (int k = 0; k < 10; ++k) bomb += fmt::format("{}*a{}", k ? ", " : "", i - 1);
+    bomb += "]\n";
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    load_scenario_text(std::string(kBase) + bomb, "bomb.yaml");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("bomb.yaml:14: 'lol0': unknown key 'lol0'"), std::string::npos) << e.what();
+  }
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
+  // An alias of a list where one is wanted still works, as an alias of a map does.
+  Scenario sc = load_scenario_text(replace(replace(kBase, "gravity: [0, 0, -9.81]", "gravity: &g [0, 0, -9.81]"),
+                                           "position: [0, 0, 0.02]}", "position: [0, 0, 0.02], velocity: *g}"),
+                                   "alias.yaml");
+  EXPECT_EQ(sc.sim->bodies().size(), 1u);
+}
+
 TEST(BrokenConfig, BoxCornersTakeLengthsWithUnits) {
   std::string text = replace(kBase, "type: plane, point: [0, 0, 0], normal: [0, 0, 1]",
                              "type: box, lo: [\"-50 mm\", -0.05, 0], hi: [\"5 cm\", 0.05, \"0.1 m\"]");
