@@ -32,6 +32,26 @@ bool parse_number(const std::string& text, double& value) {
   return ec == std::errc() && ptr == t.data() + t.size() && std::isfinite(value);
 }
 
+// Written as a number, finite or not ("nan", "inf", "1e999" included): such a field is a value
+// that is wrong, never a column name.
+bool looks_like_a_number(const std::string& text) {
+  const std::string t = trim(text);
+  if (t.empty()) return false;
+  const char* first = t.data();
+  if (*first == '+' || *first == '-') ++first;
+  double value = 0;
+  const auto [ptr, ec] = std::from_chars(first, t.data() + t.size(), value);
+  return (ec == std::errc() || ec == std::errc::result_out_of_range) && ptr == t.data() + t.size();
+}
+
+// A field as a message quotes it: a field of 100 000 characters made a 100 KB line of error.
+std::string shown_field(const std::string& f) {
+  if (f.size() <= 80) return f;
+  std::size_t cut = 60;
+  while (cut > 0 && (static_cast<unsigned char>(f[cut]) & 0xC0) == 0x80) --cut;
+  return fmt::format("{}... ({} characters)", f.substr(0, cut), f.size());
+}
+
 std::vector<std::string> split_commas(const std::string& line) {
   std::vector<std::string> fields;
   std::string cur;
@@ -101,9 +121,11 @@ std::vector<SubSphere> parse_sphere_table(std::istream& in, const std::string& s
     if (line.empty()) continue;
     const auto fields = split_commas(line);
     double v[4];
+    // A first row without anything written as a number is a header ("x,y,z,r"); a row of
+    // "nan" or "1e999" values was taken for one too and silently dropped.
     int numeric = 0;
-    for (std::size_t i = 0; i < fields.size() && i < 4; ++i) numeric += parse_number(fields[i], v[i]);
-    if (!seen_row && numeric == 0) {  // a header row, e.g. "x,y,z,r"
+    for (std::size_t i = 0; i < fields.size() && i < 4; ++i) numeric += looks_like_a_number(fields[i]);
+    if (!seen_row && numeric == 0) {
       seen_row = true;
       continue;
     }
@@ -114,10 +136,10 @@ std::vector<SubSphere> parse_sphere_table(std::istream& in, const std::string& s
     for (int i = 0; i < 4; ++i) {
       if (!parse_number(fields[i], v[i]))
         throw Error(fmt::format("{} line {}: column {} ('{}') is not a finite number", source,
-                                line_no, "xyzr"[i], fields[i]));
+                                line_no, "xyzr"[i], shown_field(fields[i])));
     }
     if (!(v[3] > 0))
-      throw Error(fmt::format("{} line {}: radius must be > 0 (got {})", source, line_no, fields[3]));
+      throw Error(fmt::format("{} line {}: radius must be > 0 (got {})", source, line_no, shown_field(fields[3])));
     spheres.push_back({Vec3(v[0], v[1], v[2]) * scale, v[3] * scale});
     lines.push_back(line_no);
   }

@@ -64,6 +64,17 @@ TEST(ShapesCsv, ErrorsNameFileAndLine) {
   EXPECT_TRUE(has(e, "seed.csv line 1") && has(e, "found 5")) << e;
   e = error_of("0,0,0,1\n0,0,0,nan\n");
   EXPECT_TRUE(has(e, "line 2")) << e;
+  // A first row of values that are not finite is no header: it was skipped as one, silently.
+  e = error_of("nan,nan,nan,nan\n0,0,0,1\n");
+  EXPECT_TRUE(has(e, "seed.csv line 1") && has(e, "column x ('nan') is not a finite number")) << e;
+  e = error_of("1e999,0,0,1e999\n0,0,0,1\n");
+  EXPECT_TRUE(has(e, "seed.csv line 1") && has(e, "'1e999'")) << e;
+  e = error_of("inf,-inf,x,r\n0,0,0,1\n");
+  EXPECT_TRUE(has(e, "seed.csv line 1") && has(e, "'inf'")) << e;
+  EXPECT_EQ(parse("x,y,z,r_mm\n0,0,0,1\n").size(), 1u);  // a header of names still is one
+  // A field of 100 000 characters is quoted by its start and length, not whole.
+  e = error_of("0,0,0," + std::string(100000, '7') + "e\n");
+  EXPECT_TRUE(has(e, "column r ('" + std::string(60, '7') + "... (100001 characters)')")) << e.substr(0, 300);
   // disconnected: the third sphere touches nothing
   e = error_of("x,y,z,r\n0,0,0,1\n1.5,0,0,1\n# gap\n10,0,0,1\n");
   EXPECT_TRUE(has(e, "seed.csv line 5") && has(e, "connected")) << e;
