@@ -588,7 +588,15 @@ BodyTemplate read_template(const std::string& name, const ConfigNode& t, Scenari
       if (bad >= 0) t.at("spheres").fail(fmt::format("sphere {} does not overlap the others: the body would fall apart", bad));
     }
     const ParticleModel m = model_from_sphere_table(spheres, source);
-    BodyTemplate bt = make_body_template(m, density, material, mass_convention());
+    const MassConvention convention = mass_convention();
+    BodyTemplate bt;
+    try {
+      bt = make_body_template(m, density, material, convention);
+    } catch (const Error& e) {
+      // Named at the table (it named the template only, and not the file the spheres came from).
+      if (t.has("spheres_csv")) t.at("spheres_csv").fail(fmt::format("sphere table '{}': {}", source, e.what()));
+      t.at("spheres").fail(e.what());
+    }
     bt.name = name;
     return bt;
   }

@@ -194,6 +194,26 @@ MassProperties union_mass_properties(const std::vector<SubSphere>& spheres,
   }
   const Vec3 origin = 0.5 * (box.lo + box.hi), half = 0.5 * (box.hi - box.lo);
   const double size = 2 * half.maxCoeff();
+  // What the sizes are, for the messages: a table in a wrong unit or a number mistyped by many
+  // orders of magnitude gave "did not converge" or "moments of inertia must be > 0", no more.
+  double r_min = spheres.front().radius, r_max = r_min, reach = 0;
+  for (const auto& s : spheres) {
+    r_min = std::min(r_min, s.radius);
+    r_max = std::max(r_max, s.radius);
+    reach = std::max(reach, s.center.cwiseAbs().maxCoeff());
+  }
+  const auto sizes = [&] {
+    return fmt::format("{} sphere(s), radii {:.4g} to {:.4g} m, centres up to {:.4g} m from the origin, the union "
+                       "{:.4g} m across",
+                       spheres.size(), r_min, r_max, reach, size);
+  };
+  // The moments go as size^5 and the cells' volumes as (size / cells)^3; a centre far from the
+  // origin against the radii leaves the spheres unresolved in floating point.
+  const double cell = size / opt.max_cells;
+  if (!std::isfinite(std::pow(size, 5)) || !(cell * cell * cell * cell * cell > 0) || !(reach <= 1e12 * r_min))
+    throw Error(fmt::format("mass properties: the sizes are beyond what can be computed ({}): a table in the wrong "
+                            "unit, or a number mistyped?",
+                            sizes()));
 
   int cells = opt.initial_cells;
   MassProperties prev = from_moments(integrate_grid(spheres, origin, half, cells), origin);
@@ -206,8 +226,9 @@ MassProperties union_mass_properties(const std::vector<SubSphere>& spheres,
   while (true) {
     const int next_cells = cells * 2;
     if (next_cells > opt.max_cells) {
-      throw Error(fmt::format("mass properties did not converge to {:.2g} by {} cells",
-                              opt.rel_tolerance, cells));
+      throw Error(fmt::format("mass properties did not converge to {:.2g} by {} cells ({}): spheres too small "
+                              "against the size of the body for the grid",
+                              opt.rel_tolerance, cells, sizes()));
     }
     MassProperties cur = from_moments(integrate_grid(spheres, origin, half, next_cells), origin);
     cur.cells = next_cells;

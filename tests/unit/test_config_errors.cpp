@@ -529,6 +529,38 @@ TEST(BrokenConfig, AMissingStlIsNamedAtItsFileKey) {
   }
 }
 
+// Sphere tables whose numbers are far beyond a particle (a wrong unit, a mistyped exponent) said
+// "mass properties did not converge to 0.0002 by 3072 cells" or "principal moments of inertia
+// must be > 0" at the template, naming neither the table nor what was wrong with it.
+TEST(BrokenConfig, ASphereTableBeyondTheMassComputationIsNamedAtItsKey) {
+  namespace fs = std::filesystem;
+  const fs::path dir = fs::temp_directory_path() / "soydem_table_sizes";
+  fs::create_directories(dir);
+  for (const char* rows : {"0,0,0,1e100\n", "0,0,0,1e-300\n", "1e300,0,0,1\n1e300,0,0,1.5\n"}) {
+    const std::string csv = (dir / "t.csv").string();
+    std::ofstream(csv) << rows;
+    try {
+      load_scenario_text(replace(kBase, "sphere: {radius: 0.01}", "spheres_csv: '" + csv + "', unit: mm"), "broken.yaml");
+      FAIL() << rows << ": no error";
+    } catch (const Error& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find("broken.yaml:9: 'templates.ball.spheres_csv': sphere table '" + csv + "': mass properties"),
+                std::string::npos)
+          << msg;
+      EXPECT_NE(msg.find("radii"), std::string::npos) << msg;
+    }
+  }
+  try {
+    load_scenario_text(replace(kBase, "sphere: {radius: 0.01}", "spheres: [[0, 0, 0, 1e100]]"), "broken.yaml");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("broken.yaml:9: 'templates.ball.spheres': mass properties: the sizes are beyond"),
+              std::string::npos)
+        << e.what();
+  }
+  fs::remove_all(dir);
+}
+
 // A scenario path that is a directory said "a scenario must be a YAML map"; a missing one said
 // "cannot open the scenario file", not why. The scenario, STL and sphere table readers read
 // through one io::read_whole_file and say it the same way.
