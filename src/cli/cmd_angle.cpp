@@ -112,7 +112,8 @@ const CommandRegistrar registrar("angle", [](CLI::App& app) {
                   "Refuse the result (exit 2) when a slope's fit has R^2 below this, 0..1 (default 0.5)");
   cmd->add_flag("--json", args->json, "Print one JSON object instead of the table");
   cmd->add_option("--debug-image", args->debug_image,
-                  "Write the binarised image with outline and fitted lines to this file");
+                  "Write the binarised image with outline and fitted lines to this file")
+      ->check(non_empty_path());
   cmd->callback([args] { run_angle(*args); });
 });
 

@@ -332,9 +332,9 @@ const CommandRegistrar registrar("model", [](CLI::App& app) {
                   "union (mass of the sphere union, default) or ellipsoid (the seed's mass)");
   cmd->add_flag("--json", args->json, "Print one JSON object instead of the table");
   cmd->add_flag("--all", args->all, "Every model side by side (with --png: one comparison figure)");
-  cmd->add_option("--csv", args->csv, "Write the sub-sphere table x,y,z,r in mm to this file");
-  cmd->add_option("--png", args->png, "Draw the model (three orthographic views) to this PNG");
-  cmd->add_option("--vtk", args->vtk, "Write the sub-spheres (seed frame, m) as a VTK .vtu file for ParaView");
+  cmd->add_option("--csv", args->csv, "Write the sub-sphere table x,y,z,r in mm to this file")->check(non_empty_path());
+  cmd->add_option("--png", args->png, "Draw the model (three orthographic views) to this PNG")->check(non_empty_path());
+  cmd->add_option("--vtk", args->vtk, "Write the sub-spheres (seed frame, m) as a VTK .vtu file for ParaView")->check(non_empty_path());
   cmd->add_option("--spheres-csv", args->spheres_csv,
                   "Use a sub-sphere table (rows x,y,z,r; '#' comments) instead of a built-in model");
   cmd->add_option("--unit", args->unit, "Unit of --spheres-csv: mm, cm or m");

@@ -135,7 +135,8 @@ CommandRegistrar reg("20-run", [](CLI::App& app) {
   cmd->add_option("--resume", args->resume,
                   "Continue the run whose checkpoint is in DIR (or the checkpoint file itself); the config comes "
                   "from the checkpoint");
-  cmd->add_option("--out", args->out, "Output folder (default: the config's outputs.directory; with --resume: DIR)");
+  cmd->add_option("--out", args->out, "Output folder (default: the config's outputs.directory; with --resume: DIR)")
+      ->check(non_empty_path());
   cmd->add_option("--set", args->sets, "Override a config value: KEY=VALUE (dotted key, YAML value); repeatable");
   cmd->add_option("--threads", args->threads, "OpenMP threads (default: simulation.threads of the config, whose default 0 is all cores)")->check(CLI::Range(0, 1024));
   cmd->add_option("--checkpoint-every", args->checkpoint_every,

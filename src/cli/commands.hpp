@@ -64,6 +64,14 @@ inline CLI::Validator number_in_range(double lo, double hi) {
                                fmt::format("NUMBER in [{:g}, {:g}]", lo, hi));
 }
 
+// A file or folder name that is not empty: an empty one was taken for the option not given, and
+// `--export-config ''` ran the whole rig, `--out ''` wrote no results, `--png ''` drew nothing.
+inline CLI::Validator non_empty_path() {
+  return CLI::Validator(
+      [](std::string& s) -> std::string { return s.empty() ? "expected a file or folder name, got ''" : std::string(); },
+      "PATH");
+}
+
 // A random seed: an integer 0 .. 2^62 (what a scenario's simulation.seed accepts).
 inline constexpr std::uint64_t kMaxSeed = std::uint64_t(1) << 62;
 inline CLI::Validator seed_number() {

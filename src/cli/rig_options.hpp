@@ -43,14 +43,15 @@ inline void add_rig_common_options(CLI::App* cmd, RigCliArgs& a, const char* def
       ->check(seed_number())
       ->capture_default_str();
   cmd->add_option("--threads", a.common.threads, "OpenMP threads (0: all cores)")->check(CLI::Range(0, 1024));
-  cmd->add_option("--out", a.common.out_dir, out_help)->capture_default_str();
+  cmd->add_option("--out", a.common.out_dir, out_help)->check(non_empty_path())->capture_default_str();
   cmd->add_flag("--quick", a.common.quick, "Reduced scale: fewer seeds and a smaller rig (tests, demos)");
   cmd->add_flag("--json", a.json, "Print the result as one JSON object");
   cmd->add_flag("--verbose", a.verbose, "Progress lines on standard error");
   cmd->add_flag("--no-vtk", a.no_vtk, "Do not write the VTK series");
   cmd->add_flag("--no-pictures", a.no_pictures, "Do not write PNG snapshots and images");
   cmd->add_option("--export-config", a.export_config,
-                  "Write the rig's scenario (YAML, runnable with 'soydem run') to FILE and exit");
+                  "Write the rig's scenario (YAML, runnable with 'soydem run') to FILE and exit")
+      ->check(non_empty_path());
 }
 
 // One option per parameter of `table` (names from the J-17 full-scale table).

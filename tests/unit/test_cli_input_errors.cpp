@@ -174,6 +174,20 @@ TEST_F(CliInput, UnusableOutputFolderIsRefusedBeforeTheRun) {
   expect_refused("run '" + (dir_ / "to_file.yaml").string() + "'", {"outputs.directory", "afile"});
 }
 
+// An empty file or folder name was taken for the option not given: `--export-config ''` ran the
+// whole rig instead of writing its scenario, `--out ''` ran a rig writing no results (or a
+// scenario into outputs.directory), `--png ''` drew nothing, all with exit status 0.
+TEST_F(CliInput, AnEmptyFileOrFolderNameIsRefused) {
+  expect_refused("piling" + kTiny + " --particles 2 --export-config ''", {"--export-config", "file or folder name"});
+  expect_refused("screening" + kTiny + " --particles 2 --out ''", {"--out", "file or folder name"});
+  expect_refused("sweep screening --param incline --values 9,13deg" + kTiny + " --particles 2 --out ''", {"--out"});
+  expect_refused("contacts-on-deck" + kTiny + " --particles 1 --out ''", {"--out"});
+  expect_refused("run " + cfg() + " --out ''", {"--out", "file or folder name"});
+  for (const std::string opt : {"--csv", "--png", "--vtk"})
+    expect_refused("model --variety J-17 " + opt + " ''", {opt, "file or folder name"});
+  expect_refused("angle " + afile() + " --debug-image ''", {"--debug-image", "file or folder name"});
+}
+
 TEST_F(CliInput, ContactsOnDeckWritesItsSummaryIntoOut) {
   const fs::path out = dir_ / "deck";
   const auto r = soydem("contacts-on-deck" + kTiny + " --particles 1 --run-time 0.05 --json --out '" + out.string() +
