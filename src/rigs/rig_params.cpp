@@ -5,6 +5,7 @@
 
 #include <cctype>
 #include <cmath>
+#include <stdexcept>
 
 namespace soydem::rigs {
 
@@ -26,6 +27,9 @@ double parse_param_value(const std::string& text, const std::string& unit, const
   double v = 0;
   try {
     v = std::stod(s, &used);
+  } catch (const std::out_of_range&) {
+    // "1e400", and "1e-320" (below the smallest normal number) too: they are numbers.
+    throw Error(fmt::format("{}: '{}' is beyond the range of a floating-point number", what, text));
   } catch (...) {
     throw Error(fmt::format("{}: '{}' is not a number", what, text));
   }

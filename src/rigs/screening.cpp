@@ -70,7 +70,10 @@ std::string screening_config(const RigCommon& c, const RigParams& p) {
     if (!(p.get(k) > 0)) throw Error(fmt::format("--{}: must be greater than zero", k));
   if (!(p.get("pitch-factor") > 1)) throw Error("--pitch-factor: the hole pitch must exceed the aperture (> 1)");
   if (!(n >= 1)) throw Error("--particles: at least one seed");
-  if (D * p.get("pitch-factor") > W) throw Error("--aperture: the holes do not fit across the deck width");
+  if (D * p.get("pitch-factor") > W)
+    throw Error(fmt::format("--aperture, --pitch-factor: the holes do not fit across the deck width: their pitch "
+                            "(aperture x pitch-factor = {:g} mm) is wider than the deck (--box-width {:g} mm)",
+                            D * p.get("pitch-factor") * 1e3, W * 1e3));
   const double sd = detail::size_sd(p);
   const double r = detail::max_bounding_radius(c, sd);
   // fill_region works in a frame rotated like the deck and returns world coordinates of the

@@ -6,6 +6,7 @@
 #include "soydem/shapes_wall.hpp"
 
 #include <gtest/gtest.h>
+#include <fmt/core.h>
 
 #include <unistd.h>
 
@@ -116,6 +117,31 @@ TEST(RigsConfig, VarietyDefaultsAndUnits) {
   c.model = "yan-13";
   p.set("particles", "100000");
   EXPECT_THROW(screening_config(c, p), Error);  // the charging box cannot hold them
+}
+
+// Messages that said the wrong thing: a number beyond double's range ("1e400", "1e-320") was
+// "not a number"; holes too wide for the deck named --aperture alone when --pitch-factor made it.
+TEST(RigsConfig, OutOfRangeValuesAndAWideHolePitchAreNamedForWhatTheyAre) {
+  RigParams p = screening_params("J-17", true);
+  for (const char* v : {"1e400", "1e-320", "-1e400mm"}) {
+    try {
+      p.set("aperture", v);
+      FAIL() << v;
+    } catch (const Error& e) {
+      EXPECT_EQ(std::string(e.what()), fmt::format("--aperture: '{}' is beyond the range of a floating-point number", v));
+    }
+  }
+  p.set("pitch-factor", "100");
+  RigCommon c;
+  try {
+    screening_config(c, p);
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    const std::string m = e.what();
+    EXPECT_NE(m.find("--aperture, --pitch-factor: the holes do not fit across the deck width"), std::string::npos) << m;
+    EXPECT_NE(m.find("(aperture x pitch-factor = 780 mm) is wider than the deck (--box-width 50 mm)"), std::string::npos)
+        << m;
+  }
 }
 
 TEST(RigsConfig, StableFromAndCollisionCounter) {
