@@ -9,6 +9,18 @@
 
 namespace soydem {
 
+namespace {
+// A value as a message quotes it: a long one (a pasted file, a 100 000-character line) is cut
+// to its start and its length, so that the message stays one readable line.
+std::string shown(const std::string& s) {
+  constexpr std::size_t kMost = 80, kKept = 60;
+  if (s.size() <= kMost) return s;
+  std::size_t cut = kKept;
+  while (cut > 0 && (static_cast<unsigned char>(s[cut]) & 0xC0) == 0x80) --cut;  // not inside a UTF-8 character
+  return fmt::format("{}... ({} characters)", s.substr(0, cut), s.size());
+}
+}  // namespace
+
 ConfigNode::ConfigNode(YAML::Node node, std::string path, std::shared_ptr<const std::string> file,
                        std::shared_ptr<nlohmann::ordered_json> resolved, nlohmann::ordered_json::json_pointer resolved_at)
     : node_(std::move(node)),
@@ -150,9 +162,12 @@ double ConfigNode::as_number() const {
   } catch (...) {
     used = 0;
   }
+  // Nothing parsed is no number, whatever follows: a text of blanks ('  ') was skipped to its end
+  // and read as 0.
+  const bool parsed = used > 0;
   while (used < s.size() && std::isspace(static_cast<unsigned char>(s[used]))) ++used;
-  if (used == 0 || used != s.size()) fail(fmt::format("expected a number, got '{}'", s));
-  if (!std::isfinite(v)) fail(fmt::format("expected a finite number, got '{}'", s));
+  if (!parsed || used != s.size()) fail(fmt::format("expected a number, got '{}'", shown(s)));
+  if (!std::isfinite(v)) fail(fmt::format("expected a finite number, got '{}'", shown(s)));
   record(v);
   return v;
 }
@@ -174,7 +189,7 @@ bool ConfigNode::as_bool() const {
     record(false);
     return false;
   }
-  fail(fmt::format("expected true or false, got '{}'", s));
+  fail(fmt::format("expected true or false, got '{}'", shown(s)));
 }
 
 Vec3 ConfigNode::as_vec3() const {
@@ -214,9 +229,9 @@ double ConfigNode::as_length() const {
   if (!node_.IsScalar()) fail("expected a length (a number in m, or e.g. '7.6 mm')");
   double v;
   std::string unit;
-  if (!split_unit(node_.Scalar(), v, unit)) fail(fmt::format("expected a length, got '{}'", node_.Scalar()));
+  if (!split_unit(node_.Scalar(), v, unit)) fail(fmt::format("expected a length, got '{}'", shown(node_.Scalar())));
   const auto factor = unit.empty() ? std::optional<double>(1.0) : metres_per_length_unit(unit);
-  if (!factor) fail(fmt::format("unknown length unit '{}' (use m, cm or mm)", unit));
+  if (!factor) fail(fmt::format("unknown length unit '{}' (use m, cm or mm)", shown(unit)));
   const double metres = v * *factor;
   record(metres);
   return metres;
@@ -226,11 +241,11 @@ double ConfigNode::as_angle_deg() const {
   if (!node_.IsScalar()) fail("expected an angle (degrees, or e.g. '11 deg', '0.2 rad')");
   double v;
   std::string unit;
-  if (!split_unit(node_.Scalar(), v, unit)) fail(fmt::format("expected an angle, got '{}'", node_.Scalar()));
+  if (!split_unit(node_.Scalar(), v, unit)) fail(fmt::format("expected an angle, got '{}'", shown(node_.Scalar())));
   double deg = 0;
   if (unit.empty() || unit == "deg" || unit == "°") deg = v;
   else if (unit == "rad") deg = v * 180.0 / kPi;
-  else fail(fmt::format("unknown angle unit '{}' (use deg or rad)", unit));
+  else fail(fmt::format("unknown angle unit '{}' (use deg or rad)", shown(unit)));
   record(deg);
   return deg;
 }
@@ -284,9 +299,9 @@ long long ConfigNode::integer(const std::string& key, long long fallback, long l
   }
   const ConfigNode n = at(key);
   const double v = n.as_number();
-  if (v != std::floor(v)) n.fail(fmt::format("expected a whole number, got {}", node_[key].Scalar()));
+  if (v != std::floor(v)) n.fail(fmt::format("expected a whole number, got {}", shown(node_[key].Scalar())));
   if (v < static_cast<double>(lo) || v > static_cast<double>(hi))
-    n.fail(fmt::format("must be between {} and {}, got {}", lo, hi, node_[key].Scalar()));
+    n.fail(fmt::format("must be between {} and {}, got {}", lo, hi, shown(node_[key].Scalar())));
   n.record(static_cast<long long>(v));
   return static_cast<long long>(v);
 }
@@ -304,9 +319,9 @@ void ConfigNode::check_keys(const std::set<std::string>& allowed) const {
     if (allowed.count(key)) continue;
     std::string list;
     for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-    ConfigNode unknown(it->first, path_.empty() ? key : path_ + "." + key, file_);
+    ConfigNode unknown(it->first, path_.empty() ? shown(key) : path_ + "." + shown(key), file_);
     unknown.overrides_ = overrides_;
-    unknown.fail(fmt::format("unknown key '{}' (allowed here: {})", key, list));
+    unknown.fail(fmt::format("unknown key '{}' (allowed here: {})", shown(key), list));
   }
 }
 

@@ -34,7 +34,7 @@ particles:
 struct BrokenCase {
   const char* name;
   std::string text;     // full config text
-  const char* expect;   // substring of the message
+  std::string expect;   // substring of the message
   int line;             // expected line in the message (0: not checked)
 };
 // GoogleTest names a case by this (its fallback prints the struct's bytes, padding included,
@@ -325,6 +325,16 @@ std::vector<BrokenCase> cases() {
       {"box_corner_two_values", replace(b, "type: plane, point: [0, 0, 0], normal: [0, 0, 1]",
                                         "type: box, lo: [0, 0], hi: [1, 1, 1]"),
        "'walls.0.lo': expected a list of three lengths", 11},
+      // A text of blanks was read as the number 0.
+      {"number_blank_text", replace(b, "gravity: [0, 0, -9.81]", "gravity: [0, '  ', -9.81]"),
+       "'simulation.gravity.1': expected a number, got '  '", 3},
+      // A value of 100 000 characters was quoted whole: one 100 KB line of error.
+      {"long_value_is_cut", replace(b, "duration: 0.001", "duration: " + std::string(100000, 'x')),
+       "expected a number, got '" + std::string(60, 'x') + "... (100000 characters)'", 2},
+      {"long_unknown_key_is_cut", replace(b, "  duration: 0.001", "  duration: 0.001\n  " + std::string(1000, 'k') + ": 1"),
+       "'simulation." + std::string(60, 'k') + "... (1000 characters)': unknown key '" + std::string(60, 'k') +
+           "... (1000 characters)'",
+       3},
       // yaml-cpp says "bad file" when its recursion limit is reached.
       {"yaml_nested_too_deeply", "simulation: " + std::string(5000, '[') + std::string(5000, ']') + "\n",
        "broken.yaml:1: YAML nested too deeply", 1},
