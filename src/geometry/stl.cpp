@@ -274,9 +274,14 @@ StlMesh parse_stl(const std::string& data, const std::string& path, const StlRea
     }
     out.mesh.triangles.push_back(tri);
   }
+  // Triangles of a real size that the weld merged because the mesh spans vastly more than they
+  // do (a stray vertex far away, or a wrong coordinate) were "degenerate (zero area)".
   if (out.mesh.triangles.empty())
-    throw Error(fmt::format("STL file '{}': all {} triangles are degenerate (zero area)", path,
-                            tris.size()));
+    throw Error(fmt::format(
+        "STL file '{}': all {} triangles collapse when vertices closer than {:.3g} m are merged ({:g} of "
+        "the mesh's {:.3g} m bounding-box diagonal): the mesh spans far more than its triangles (a stray "
+        "vertex far away, or a wrong coordinate?)",
+        path, tris.size(), tol, options.weld_tolerance, diag));
   return out;
 }
 

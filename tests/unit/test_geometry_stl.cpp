@@ -132,6 +132,14 @@ TEST(Stl, DegenerateTrianglesSkippedAndCounted) {
   all_bad.triangles = {{0, 1, 2}, {0, 0, 1}};
   write_stl((d / "bad.stl").string(), all_bad, StlFormat::Ascii);
   expect_error(d / "bad.stl", "degenerate");
+  // Triangles of a real size lost to the weld (vertices within 1e-9 of the diagonal merge) when
+  // one triangle lies 1e20 m away: they were "degenerate (zero area)".
+  SurfaceMesh far = cube();
+  for (const Vec3 p : {Vec3(1e20, 0, 0), Vec3(1e20 + 1e5, 0, 0), Vec3(1e20, 1e5, 0)}) far.vertices.push_back(p);
+  far.triangles.push_back({8, 9, 10});
+  write_stl((d / "far.stl").string(), far, StlFormat::Ascii);
+  expect_error(d / "far.stl", "all 13 triangles collapse when vertices closer than");
+  expect_error(d / "far.stl", "a stray vertex far away");
   fs::remove_all(d);
 }
 
