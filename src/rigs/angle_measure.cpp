@@ -329,6 +329,11 @@ cv::Mat read_angle_image(const std::string& path) {
   try {
     image = cv::imread(path, cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
   } catch (const cv::Exception& e) {
+    // A header announcing more pixels than OpenCV decodes (2^30) gave OpenCV's own assertion text.
+    if (e.err.find("CV_IO_MAX_IMAGE_PIXELS") != std::string::npos)
+      throw Error(fmt::format("cannot read image '{}': its header announces more pixels than OpenCV decodes (at most "
+                              "2^30 = 1073741824); a damaged file, or an image far larger than a photo of the box",
+                              path));
     throw Error(fmt::format("cannot read image '{}': {}", path, e.what()));
   }
   if (image.empty())

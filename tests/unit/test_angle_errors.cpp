@@ -3,8 +3,10 @@
 #include "unit/angle_test_images.hpp"
 
 #include <gtest/gtest.h>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <cstdint>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -143,6 +145,36 @@ TEST_F(AngleFiles, MissingUnreadableAndDirectory) {
   std::ofstream(text) << "not an image";
   expect_error([&] { soydem::read_angle_image(text); }, {"notes.png", "cannot read"});
   expect_error([&] { soydem::read_angle_image(dir_.string()); }, {"directory"});
+}
+
+// A PNG whose header says 100000 x 100000 pixels (its data one pixel): the message was OpenCV's
+// "(-215:Assertion failed) pixels <= CV_IO_MAX_IMAGE_PIXELS in function 'validateInputImageSize'".
+TEST_F(AngleFiles, AnImageHeaderAnnouncingTooManyPixelsIsSaidSo) {
+  std::vector<unsigned char> png;
+  ASSERT_TRUE(cv::imencode(".png", cv::Mat(1, 1, CV_8UC1, cv::Scalar(0)), png));
+  // IHDR: length (4), "IHDR" (4), width (4), height (4), ... , CRC over type and data.
+  ASSERT_GT(png.size(), 33u);
+  ASSERT_EQ(std::string(png.begin() + 12, png.begin() + 16), "IHDR");
+  for (int at : {16, 20}) {
+    const std::uint32_t v = 100000;
+    for (int k = 0; k < 4; ++k) png[at + k] = static_cast<unsigned char>(v >> (24 - 8 * k));
+  }
+  std::uint32_t crc = 0xFFFFFFFFu;
+  for (int i = 12; i < 29; ++i) {
+    crc ^= png[i];
+    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xEDB88320u & (0u - (crc & 1u)));
+  }
+  crc ^= 0xFFFFFFFFu;
+  for (int k = 0; k < 4; ++k) png[29 + k] = static_cast<unsigned char>(crc >> (24 - 8 * k));
+  const std::string path = (dir_ / "huge_header.png").string();
+  std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char*>(png.data()), png.size());
+  expect_error([&] { soydem::read_angle_image(path); },
+               {"huge_header.png", "its header announces more pixels than OpenCV decodes"});
+  try {
+    soydem::read_angle_image(path);
+  } catch (const soydem::Error& e) {
+    EXPECT_EQ(std::string(e.what()).find("Assertion"), std::string::npos) << e.what();
+  }
 }
 
 TEST_F(AngleFiles, DebugImageThatCannotBeWritten) {
