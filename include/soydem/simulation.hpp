@@ -20,6 +20,13 @@
 
 namespace soydem {
 
+// The state became non-finite during a step (a NaN or infinite position found at a neighbour
+// build, which cannot go on with it): the Runner turns it into its blow-up report (last good
+// state kept, exit status 4), as for what its own checks find between steps.
+struct NonFiniteStateError : Error {
+  using Error::Error;
+};
+
 namespace detail {
 // A sphere pair found by the neighbour search, before it becomes a candidate of the arrays.
 struct FoundCandidate {

@@ -536,11 +536,17 @@ std::string Runner::find_blowup(bool check_overlaps) const {
   const Simulation& sim = *sc_.sim;
   const BodyArrays& b = sim.bodies();
   auto cause = [&](const std::string& extra) {
+    // A gravity of more than 100 g is named first: no time step makes that a grain's run.
+    const double g = sim.settings().gravity.norm();
+    const std::string gravity =
+        g > 1e3 ? fmt::format("simulation.gravity ({:.3g} m/s^2, {:.3g} times Earth's) is probably a slip: check it. ", g,
+                              g / 9.81)
+                : std::string();
     return fmt::format(
-        "Probable cause: the time step ({:.3g} s, {}) is too large for the stiffest contact, or the "
+        "Probable cause: {}the time step ({:.3g} s, {}) is too large for the stiffest contact, or the "
         "stiffness/overlap is unphysical{}. Try a smaller time_step or time_step_safety, or check the "
         "materials' Young's modulus and the initial positions.",
-        sim.dt(), sim.time_step_info().method, extra);
+        gravity, sim.dt(), sim.time_step_info().method, extra);
   };
   // "the simulation blew up at step 300 (t = 0.0066 s): body 5 at (x, y, z) m"
   auto at = [&](int slot, const char* body) {
@@ -1395,7 +1401,15 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
     remember_good();
     stepping = true;
     while (sim.time() + eps < t_end) {
-      sim.step();
+      try {
+        sim.step();
+      } catch (const NonFiniteStateError& e) {
+        // Found inside the step (it went non-finite within one, e.g. under an absurd gravity):
+        // reported as the checks between steps report it, with the last good state (it was a
+        // plain error: exit status 2, no last_good_state, no config file named).
+        const std::string m = find_blowup(false);
+        stop_on_blowup(m.empty() ? fmt::format("{}: {}", sc_.source, e.what()) : m);
+      }
       insert_due();
       apply_sinks();
       if (observe) observe(sim);

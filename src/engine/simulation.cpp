@@ -699,7 +699,7 @@ void Simulation::rebuild_neighbours() {
   if (ns > 0) {
     for (std::size_t k = 0; k < ns; ++k)
       if (!spheres_.position[k].allFinite())
-        throw Error(fmt::format("the simulation blew up at step {} (t = {:.6g} s): body {} has a non-finite "
+        throw NonFiniteStateError(fmt::format("the simulation blew up at step {} (t = {:.6g} s): body {} has a non-finite "
                                 "position; the time step ({:.3g} s) is probably too large for the stiffest contact",
                                 step_, time_, bodies_.id[spheres_.body[k]], dt_info_.dt));
     // Bodies first: a cell list of the bodies' centres, and only the body pairs whose bounding

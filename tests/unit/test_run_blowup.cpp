@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 using namespace soydem;
 namespace fs = std::filesystem;
@@ -53,6 +54,64 @@ std::string start_error(const std::string& yaml, const fs::path& dir, bool allow
                         RunReport* report = nullptr) {
   Scenario sc = load_scenario_text(yaml, "start.yaml");
   return start_error(sc, dir, allow, report);
+}
+
+// A state that goes non-finite within a step is found by the engine itself, at the neighbour
+// build that follows (an absurd gravity, a force that overflows). That was a plain error (exit
+// status 2, no last good state, no config file named); it is a blow-up, reported as the
+// runner's own checks report one. The runner's checks are far apart here, so the engine's is first.
+TEST(RunBlowUp, AStateThatGoesNonFiniteWithinAStepIsABlowUp) {
+  const fs::path dir = runtest::temp_dir("blowup_within_a_step");
+  Scenario sc = load_scenario_text(runtest::pile_scenario(0.05), "pile.yaml");
+  RunOptions o;
+  o.out_dir = dir.string();
+  o.quiet = true;
+  o.blowup_check_every = 200;
+  Runner r(sc, o);
+  Simulation* sim = sc.sim.get();
+  const std::int64_t poisoned_id = sim->bodies().id[3];
+  std::string message;
+  std::int64_t stopped_at = -1;
+  try {
+    r.run({}, [&](const Simulation& s) {
+      if (s.step_count() == 230)
+        sim->bodies_mutable().position[sim->slot_of(poisoned_id)].x() = std::numeric_limits<double>::infinity();
+      stopped_at = s.step_count();
+    });
+    FAIL() << "the run did not stop";
+  } catch (const BlowUpError& e) {
+    message = e.what();
+  } catch (const Error& e) {
+    FAIL() << "not a blow-up: " << e.what();
+  }
+  EXPECT_LT(stopped_at, 400) << "found by the runner's own check, not within the step";
+  EXPECT_NE(message.find("blew up"), std::string::npos) << message;
+  EXPECT_NE(message.find(fmt::format("body {} at (", poisoned_id)), std::string::npos) << message;
+  EXPECT_NE(message.find("step 200"), std::string::npos) << message;  // the last good state
+  EXPECT_TRUE(fs::exists(dir / "last_good_state.ckpt"));
+  const nlohmann::json j = nlohmann::json::parse(runtest::read_text(dir / "summary.json"));
+  EXPECT_EQ(j.at("ended_by").get<std::string>().rfind("blow-up: ", 0), 0u) << j.at("ended_by");
+  EXPECT_EQ(message.find("simulation.gravity"), std::string::npos) << message;  // Earth's: not named
+}
+
+// An absurd gravity (a slip of units or exponent) blows any run up: the message names it first.
+TEST(RunBlowUp, AnAbsurdGravityIsNamedAsTheProbableCause) {
+  const fs::path dir = runtest::temp_dir("blowup_gravity");
+  std::string yaml = runtest::pile_scenario(0.01);
+  const std::string earth = "gravity: [0, 0, -9.81]";
+  ASSERT_NE(yaml.find(earth), std::string::npos);
+  yaml.replace(yaml.find(earth), earth.size(), "gravity: [0, 0, -9.81e12]");
+  Scenario sc = load_scenario_text(yaml, "pile.yaml");
+  Runner r(sc, RunOptions{dir.string(), true});
+  try {
+    r.run();
+    FAIL() << "the run did not stop";
+  } catch (const BlowUpError& e) {
+    EXPECT_NE(std::string(e.what()).find("Probable cause: simulation.gravity (9.81e+12 m/s^2, 1e+12 times Earth's) is "
+                                         "probably a slip: check it."),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 TEST(RunBlowUp, NaNStopsTheRunAndKeepsTheLastGoodState) {
