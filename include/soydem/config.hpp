@@ -35,10 +35,12 @@ class ConfigNode {
   bool is_map() const { return node_.IsMap(); }
   bool is_sequence() const { return node_.IsSequence(); }
   bool is_scalar() const { return node_.IsScalar(); }
+  // True when the key is given; a key given without a value is an error (see section/find).
   bool has(const std::string& key) const;
 
   // Child by key (required) and by index.
   ConfigNode at(const std::string& key) const;
+  // A section or list, or nothing when the key is absent or has no entries (`walls:` alone).
   std::optional<ConfigNode> find(const std::string& key) const;
   std::vector<ConfigNode> items() const;                          // sequence elements
   std::vector<std::pair<std::string, ConfigNode>> entries() const;  // map entries, in file order
@@ -91,6 +93,8 @@ class ConfigNode {
   }
 
  private:
+  bool is_blank(const std::string& key) const;  // given with no value
+  [[noreturn]] void fail_blank(const std::string& key, const std::string& message) const;
   ConfigNode child(YAML::Node node, const std::string& key) const;
   nlohmann::ordered_json* resolved_slot() const;  // null without a tree
   YAML::Node node_;

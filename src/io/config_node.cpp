@@ -106,17 +106,35 @@ void ConfigNode::fail(const std::string& message) const {
   throw Error(fmt::format("{}: '{}': {}", where(), path_.empty() ? "(top level)" : path_, message));
 }
 
-bool ConfigNode::has(const std::string& key) const { return node_.IsMap() && node_[key].IsDefined() && !node_[key].IsNull(); }
+bool ConfigNode::is_blank(const std::string& key) const {
+  return node_.IsMap() && node_[key].IsDefined() && node_[key].IsNull();
+}
+
+// A key written with no value (`friction:` or `friction: ~`) is a mistake, not a request for
+// the default: taking the default silently would hide it.
+bool ConfigNode::has(const std::string& key) const {
+  if (is_blank(key)) fail_blank(key, "no value given: write one, or delete the key to take its default");
+  return node_.IsMap() && node_[key].IsDefined();
+}
+
+void ConfigNode::fail_blank(const std::string& key, const std::string& message) const {
+  // Named at the key's line: a blank value's own mark is the next token's, often a line below.
+  for (auto it = node_.begin(); it != node_.end(); ++it)
+    if (it->first.IsScalar() && it->first.Scalar() == key) child(it->first, key).fail(message);
+  child(node_[key], key).fail(message);
+}
 
 ConfigNode ConfigNode::at(const std::string& key) const {
   if (!node_.IsMap()) fail(fmt::format("expected a map with the key '{}'", key));
   YAML::Node c = node_[key];
-  if (!c.IsDefined() || c.IsNull()) fail(fmt::format("missing required key '{}'", key));
+  if (!c.IsDefined()) fail(fmt::format("missing required key '{}'", key));
+  if (c.IsNull()) fail_blank(key, "no value given for this required key");
   return child(c, key);
 }
 
+// A section or list header whose entries are all commented out reads as empty.
 ConfigNode ConfigNode::section(const std::string& key) const {
-  if (has(key)) return at(key);
+  if (!is_blank(key) && has(key)) return at(key);
   if (!node_.IsMap()) fail(fmt::format("expected a map with the key '{}'", key));
   ConfigNode c = child(YAML::Node(YAML::NodeType::Map), key);
   c.record(nlohmann::ordered_json::object());
@@ -124,7 +142,7 @@ ConfigNode ConfigNode::section(const std::string& key) const {
 }
 
 std::optional<ConfigNode> ConfigNode::find(const std::string& key) const {
-  if (!has(key)) return std::nullopt;
+  if (is_blank(key) || !has(key)) return std::nullopt;
   return at(key);
 }
 

@@ -78,6 +78,13 @@ std::vector<BrokenCase> cases() {
        "'simulation.time_step': time step 0.01 s is too large", 3},
       {"threads_fraction", replace(b, "  duration: 0.001", "  duration: 0.001\n  threads: 1.5"),
        "whole number", 3},
+      // A key with no value took its default silently (`friction:` is a YAML null).
+      {"optional_key_without_value", replace(b, "  duration: 0.001", "  duration: 0.001\n  threads:"),
+       "'simulation.threads': no value given", 3},
+      {"optional_key_null", replace(b, "friction: 0.3}", "friction: ~}"),
+       "'interactions.0.friction': no value given", 7},
+      {"required_key_without_value", replace(b, "duration: 0.001", "duration:"),
+       "'simulation.duration': no value given for this required key", 2},
       {"threads_huge", replace(b, "  duration: 0.001", "  duration: 0.001\n  threads: 100000"),
        "between 0 and 1024", 3},
       {"negative_density", replace(b, "density: 2800", "density: -2800"), "must be greater than zero", 5},
@@ -372,6 +379,14 @@ TEST(BrokenConfig, ThereAreAtLeastThirtyCases) { EXPECT_GE(cases().size(), 30u);
 TEST(BrokenConfig, BaseConfigIsValid) {
   Scenario sc = load_scenario_text(kBase, "base.yaml");
   EXPECT_EQ(sc.sim->bodies().size(), 1u);
+}
+
+// A section header whose entries are all commented out is an empty section, not an error.
+TEST(BrokenConfig, ASectionWithNoEntriesIsEmpty) {
+  Scenario sc = load_scenario_text(std::string(kBase) + "outputs:\n  # trajectory_interval: 0.01\nsinks:\n",
+                                   "base.yaml");
+  EXPECT_EQ(sc.sim->bodies().size(), 1u);
+  EXPECT_EQ(sc.outputs.trajectory_interval, 0.0);
 }
 
 // Box corners took only plain numbers ("-50 mm" was "expected a number") where every other
