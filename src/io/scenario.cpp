@@ -464,7 +464,15 @@ void build_wall_shapes(const ConfigNode& w, WallGroup& g, Scenario& sc) {
     const std::string file = read_path(w, "file");
     const std::string bytes = read_input_file(w.at("file"), file, sc, read_stl_bytes);
     try {
-      g.shapes.push_back(std::make_shared<MeshShape>(parse_stl(bytes, file, o).mesh, file));
+      const StlMesh stl = parse_stl(bytes, file, o);
+      g.shapes.push_back(std::make_shared<MeshShape>(stl.mesh, file));
+      // A CAD export with slivers is still a usable wall, but a hole in it lets seeds through.
+      if (stl.skipped_degenerate > 0)
+        sc.warnings.push_back(fmt::format(
+            "{}: '{}.file': the mesh '{}': {} of its {} triangles were dropped (zero area, or collapsed when "
+            "vertices closer than the weld tolerance were merged); the wall is made of the other {}",
+            w.at("file").where(), w.path(), file, stl.skipped_degenerate, stl.triangles_in_file,
+            stl.mesh.triangles.size()));
     } catch (const Error& e) {
       w.at("file").fail(e.what());  // the STL's own problem, at the key that names it
     }

@@ -218,6 +218,29 @@ TEST(StlUnit, AMeshInMetresThatLooksLikeMillimetresIsWarnedAbout) {
   EXPECT_TRUE(warnings_with("{type: stl, file: mm.stl, scale: 0.001, material: glass}").empty());
 }
 
+// Zero-area triangles (slivers of a CAD export) are dropped from an STL wall; with some left
+// the wall loads, and the load warns with the count, at the wall's file key.
+TEST(StlUnit, DroppedTrianglesAreAWarningWithTheirCount) {
+  const fs::path dir = fs::temp_directory_path() / "soydem_test_stl_dropped";
+  fs::create_directories(dir);
+  SurfaceMesh m;
+  m.vertices = {{-0.1, -0.1, 0}, {0.1, -0.1, 0}, {0, 0.1, 0}, {0.2, -0.1, 0}};
+  m.triangles = {{0, 1, 2}, {0, 1, 3}};  // the second is collinear
+  write_stl((dir / "sliver.stl").string(), m, StlFormat::Ascii);
+  std::string text = kMinimal;
+  const std::string plane = "{type: plane, normal: [0, 0, 1], material: glass}";
+  text.replace(text.find(plane), plane.size(), "{type: stl, file: sliver.stl, unit: m, material: glass}");
+  std::ofstream((dir / "s.yaml").string()) << text;
+  const auto warnings = load_scenario_file((dir / "s.yaml").string()).warnings;
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("s.yaml:11: 'walls.0.file': the mesh"), std::string::npos) << warnings[0];
+  EXPECT_NE(warnings[0].find("sliver.stl': 1 of its 2 triangles were dropped"),
+            std::string::npos)
+      << warnings[0];
+  EXPECT_NE(warnings[0].find("the other 1"), std::string::npos) << warnings[0];
+  fs::remove_all(dir);
+}
+
 // A template's sphere list takes the same length units as every other input (m, cm, mm): one
 // clump written in each gives the same body.
 TEST(ResolvedConfig, SphereListsTakeMetresCentimetresAndMillimetres) {
