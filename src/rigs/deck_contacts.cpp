@@ -107,9 +107,7 @@ DeckContactResult run_deck_contacts(const RigCommon& c, const RigParams& p, int 
     std::set<int> touching;
     const double v_rest = p.get("rest-speed");
     detail::WorkDir dir("");
-    RunOptions ro = detail::quiet_run_options(sc, c, dir);
-    ro.handle_signals = c.handle_signals;
-    ro.checkpoint_on_signal = false;  // a seed's run is not resumed: the seed is dropped
+    RunOptions ro = detail::quiet_run_options(sc, c, dir);  // a stopped seed is dropped, not resumed
     Runner runner(sc, ro);
     auto observe = [&](const Simulation& s) {
       touching.clear();

@@ -146,11 +146,7 @@ ProcedureOutcome run_procedure(Scenario& sc, const RigCommon& c, const WorkDir& 
     if (sim.wall_groups()[g].name == p.plug_group) plug = static_cast<int>(g);
   if (plug < 0) throw Error(fmt::format("rig: no wall group '{}'", p.plug_group));
   if (dir.temporary() || !c.vtk) sc.outputs.vtk_interval = 0;
-  RunOptions ro;
-  ro.out_dir = dir.path();
-  ro.quiet = c.quiet;
-  ro.handle_signals = c.handle_signals;
-  ro.checkpoint_on_signal = false;  // the rig's procedure cannot be resumed from one
+  RunOptions ro = rig_run_options(c, dir);
   // The Runner's default blow-up check (every 100 steps) with its copy of the state for
   // last_good_state.ckpt: the copy reuses one buffer and costs about 0.3 % of a run.
   Runner runner(sc, ro);
@@ -259,16 +255,22 @@ void write_rig_summary(Scenario& sc, const WorkDir& dir, const RunReport& report
   Runner(sc, opts).write_summary(rep);
 }
 
+RunOptions rig_run_options(const RigCommon& c, const WorkDir& dir) {
+  RunOptions ro;
+  ro.out_dir = dir.path();
+  ro.quiet = c.quiet;
+  ro.handle_signals = c.handle_signals;
+  ro.checkpoint_on_signal = false;  // a rig's run is not resumed from a checkpoint: it is run again
+  return ro;
+}
+
 RunOptions quiet_run_options(Scenario& sc, const RigCommon& c, const WorkDir& dir) {
   sc.outputs.vtk_interval = 0;
   sc.outputs.trajectory_interval = 0;
   sc.outputs.contact_interval = 0;
   sc.outputs.snapshot_times.clear();
   sc.outputs.directory = dir.path();
-  RunOptions ro;
-  ro.out_dir = dir.path();
-  ro.quiet = c.quiet;
-  return ro;
+  return rig_run_options(c, dir);
 }
 
 std::string deck_pose_yaml(double incline_deg) {

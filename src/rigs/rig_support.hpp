@@ -99,7 +99,10 @@ void add_common_json(nlohmann::json& j, const std::string& rig, const RigCommon&
 void write_rig_summary(Scenario& sc, const WorkDir& dir, const RunReport& report, nlohmann::json results,
                        const RigParams& p);
 
-// A Runner with no periodic outputs in `dir` (per-seed runs of contacts-on-deck).
+// A rig's Runner options: its folder, quiet or not, signals stop it without a checkpoint.
+RunOptions rig_run_options(const RigCommon& c, const WorkDir& dir);
+
+// The same with no periodic outputs in `dir` (per-seed runs of contacts-on-deck).
 RunOptions quiet_run_options(Scenario& sc, const RigCommon& c, const WorkDir& dir);
 
 // The YAML of the screening deck (`deck`, perforated galvanized steel) and the side walls

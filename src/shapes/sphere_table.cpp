@@ -8,6 +8,7 @@
 #include <cctype>
 #include <charconv>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -166,7 +167,8 @@ ParticleModel model_from_sphere_table(const std::vector<SubSphere>& spheres,
   if (spheres.empty()) throw Error(fmt::format("{}: no spheres", source));
   ParticleModel m;
   m.name = "user";
-  m.label = "User";
+  // Named by its table, so two user tables side by side in a figure or a table are told apart.
+  m.label = fmt::format("User ({})", std::filesystem::path(source).filename().string());
   m.spheres = spheres;
   const Aabb box = m.extents();
   const Vec3 ext = box.hi - box.lo;

@@ -120,6 +120,7 @@ TEST(ShapesCli, CsvPngAndUserTable) {
   const auto user = nlohmann::json::parse(r.out);
   const auto direct = nlohmann::json::parse(run("model --variety S-42 --model xu-13 --json").out);
   EXPECT_EQ(user["model"], "user");
+  EXPECT_EQ(user["label"], "User (soydem_cli_xu13.csv)");  // it was "User", whatever the table
   EXPECT_NEAR(user["volume_m3"].get<double>() / direct["volume_m3"].get<double>(), 1, 1e-6);
   // a unit is required for the table
   EXPECT_EQ(run("model --spheres-csv " + csv).status, 2);
