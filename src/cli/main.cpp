@@ -2,6 +2,7 @@
 // user errors into "error: ..." with exit status 2 (docs/running.md).
 #include "cli/commands.hpp"
 #include "soydem/runner.hpp"
+#include "soydem/io/text.hpp"
 #include "soydem/types.hpp"
 
 #include <fmt/core.h>
@@ -101,7 +102,7 @@ int parse_error(const CLI::App& app, const CLI::ParseError& e, int argc, char** 
     // No command was recognised: the first word that is not an option names the unknown one.
     for (int i = 1; i < argc; ++i) {
       if (argv[i][0] == '-') continue;
-      fmt::print(stderr, "error: unknown command '{}'; the commands are: {} (see soydem --help)\n", argv[i],
+      fmt::print(stderr, "error: unknown command '{}'; the commands are: {} (see soydem --help)\n", shown(argv[i]),
                  command_list(app));
       return 2;
     }

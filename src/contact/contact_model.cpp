@@ -1,4 +1,5 @@
 #include "soydem/contact_model.hpp"
+#include "soydem/io/text.hpp"
 
 #include <fmt/core.h>
 
@@ -20,13 +21,13 @@ std::string to_string(MultiContact m) { return m == MultiContact::Sum ? "sum" : 
 NormalLaw parse_normal_law(const std::string& s, const std::string& context) {
   if (s == "hertz" || s == "hertz-mindlin" || s == "hm") return NormalLaw::HertzMindlin;
   if (s == "linear" || s == "linear-spring") return NormalLaw::Linear;
-  throw Error(fmt::format("{}: unknown contact law '{}' (expected hertz or linear)", context, s));
+  throw Error(fmt::format("{}: unknown contact law '{}' (expected hertz or linear)", context, shown(s)));
 }
 RollingLaw parse_rolling_law(const std::string& s, const std::string& context) {
   if (s == "none" || s == "off") return RollingLaw::None;
   if (s == "cdt" || s == "constant-torque" || s == "standard") return RollingLaw::ConstantTorque;
   if (s == "epsd") return RollingLaw::Epsd;
-  throw Error(fmt::format("{}: unknown rolling friction law '{}' (expected none, cdt or epsd)", context, s));
+  throw Error(fmt::format("{}: unknown rolling friction law '{}' (expected none, cdt or epsd)", context, shown(s)));
 }
 MultiContact parse_multi_contact(const std::string& s, const std::string& context) {
   if (s == "sum") return MultiContact::Sum;

@@ -1,6 +1,7 @@
 // ConfigNode: typed reading of YAML with errors that say file:line, the dotted key and
 // the problem.
 #include "soydem/config.hpp"
+#include "soydem/io/text.hpp"
 
 #include <fmt/core.h>
 
@@ -9,9 +10,6 @@
 
 namespace soydem {
 
-namespace {
-// A value as a message quotes it: a long one (a pasted file, a 100 000-character line) is cut
-// to its start and its length, so that the message stays one readable line.
 std::string shown(const std::string& s) {
   constexpr std::size_t kMost = 80, kKept = 60;
   if (s.size() <= kMost) return s;
@@ -19,7 +17,6 @@ std::string shown(const std::string& s) {
   while (cut > 0 && (static_cast<unsigned char>(s[cut]) & 0xC0) == 0x80) --cut;  // not inside a UTF-8 character
   return fmt::format("{}... ({} characters)", s.substr(0, cut), s.size());
 }
-}  // namespace
 
 ConfigNode::ConfigNode(YAML::Node node, std::string path, std::shared_ptr<const std::string> file,
                        std::shared_ptr<nlohmann::ordered_json> resolved, nlohmann::ordered_json::json_pointer resolved_at)

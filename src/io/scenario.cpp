@@ -1,5 +1,6 @@
 // Building a Simulation from a scenario config. Schema: docs/config.md.
 #include "soydem/config.hpp"
+#include "soydem/io/text.hpp"
 #include "soydem/io/file_input.hpp"
 #include "soydem/shapes.hpp"
 #include "soydem/shapes_wall.hpp"
@@ -500,7 +501,7 @@ void build_wall_shapes(const ConfigNode& w, WallGroup& g, Scenario& sc) {
     const std::string lat = w.string("lattice", "staggered");
     if (lat == "staggered") p.lattice = HoleLattice::Staggered;
     else if (lat == "square") p.lattice = HoleLattice::Square;
-    else w.at("lattice").fail(fmt::format("unknown lattice '{}' (use staggered or square)", lat));
+    else w.at("lattice").fail(fmt::format("unknown lattice '{}' (use staggered or square)", shown(lat)));
     p.perforated_x0 = w.length("perforated_x0", 0.0);
     p.perforated_x1 = w.length("perforated_x1", p.length);
     p.edge_clearance = w.length("edge_clearance", 0.0);
@@ -1045,14 +1046,14 @@ Scenario load_scenario(const std::string& text, const std::string& name,
     out.snapshot_times = times(o, "snapshots", sc.duration);
     out.snapshot_view = o.string("snapshot_view", out.snapshot_view);
     if (out.snapshot_view != "front" && out.snapshot_view != "side" && out.snapshot_view != "top")
-      o.at("snapshot_view").fail(fmt::format("unknown view '{}' (use front, side or top)", out.snapshot_view));
+      o.at("snapshot_view").fail(fmt::format("unknown view '{}' (use front, side or top)", shown(out.snapshot_view)));
     out.snapshot_frame = o.string("snapshot_frame", out.snapshot_frame);
     if (out.snapshot_frame != "particles" && out.snapshot_frame != "walls" && out.snapshot_frame != "both")
       o.at("snapshot_frame").fail(
-          fmt::format("unknown framing '{}' (use particles, walls or both)", out.snapshot_frame));
+          fmt::format("unknown framing '{}' (use particles, walls or both)", shown(out.snapshot_frame)));
     out.color_by = o.string("color_by", out.color_by);
     if (out.color_by != "velocity" && out.color_by != "body" && out.color_by != "material")
-      o.at("color_by").fail(fmt::format("unknown colouring '{}' (use velocity, body or material)", out.color_by));
+      o.at("color_by").fail(fmt::format("unknown colouring '{}' (use velocity, body or material)", shown(out.color_by)));
     if (o.has("regions") && o.at("regions").is_sequence()) out.region_times = times(o, "regions", sc.duration);
     else out.region_interval = interval(o, "regions");
     if ((out.region_interval > 0 || !out.region_times.empty()) && sc.regions.empty() && sc.sinks.empty())

@@ -1,5 +1,6 @@
 // Named rig parameters with units, parsed from option text ("7.8mm", "11deg", "0.1m/s").
 #include "soydem/rigs.hpp"
+#include "soydem/io/text.hpp"
 
 #include <fmt/core.h>
 
@@ -53,7 +54,7 @@ double parse_param_value(const std::string& text, const std::string& unit, const
           found = true;
         }
     if (!found)
-      throw Error(fmt::format("{}: unknown unit '{}' in '{}' (this value is in {}{})", what, suffix, text, unit,
+      throw Error(fmt::format("{}: unknown unit '{}' in '{}' (this value is in {}{})", what, shown(suffix), shown(text), unit,
                               unit == "m" ? "; mm and cm are accepted" : ""));
   }
   v *= factor;

@@ -1,6 +1,7 @@
 // Calibration sweeps (docs/sweeps.md): one rig parameter varied, the others fixed.
 #include "rigs/rig_support.hpp"
 #include "soydem/io/csv.hpp"
+#include "soydem/io/text.hpp"
 
 #include <fmt/core.h>
 #include <opencv2/imgcodecs.hpp>
@@ -91,14 +92,14 @@ SweepPoint run_rig_point(const std::string& rig, const RigCommon& c, const RigPa
 SweepResult run_sweep(const std::string& rig, const RigCommon& c, const RigParams& base, const std::string& param,
                       const std::vector<double>& values, double tolerance, const SweepPointRun& run_point) {
   if (rig != "screening" && rig != "piling")
-    throw Error(fmt::format("sweep: unknown rig '{}' (use screening or piling)", rig));
+    throw Error(fmt::format("sweep: unknown rig '{}' (use screening or piling)", shown(rig)));
   if (values.empty()) throw Error("sweep: --values is empty");
   if (!(tolerance > 0) || !std::isfinite(tolerance))
     throw Error(fmt::format("sweep: --tolerance must be a number greater than zero, got {}", tolerance));
   if (!base.has(param)) {
     std::string names;
     for (const auto& p : base.all()) names += (names.empty() ? "" : ", ") + p.name;
-    throw Error(fmt::format("sweep {}: unknown parameter '{}' (known: {})", rig, param, names));
+    throw Error(fmt::format("sweep {}: unknown parameter '{}' (known: {})", rig, shown(param), names));
   }
   SweepResult r;
   r.rig = rig;

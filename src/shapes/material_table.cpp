@@ -1,5 +1,6 @@
 // MaterialTable: materials by index and their symmetric pair coefficients.
 #include "soydem/material.hpp"
+#include "soydem/io/text.hpp"
 
 #include <fmt/core.h>
 
@@ -59,7 +60,7 @@ int MaterialTable::require(const std::string& name, const std::string& context) 
   if (auto i = find(name)) return *i;
   std::string known;
   for (const auto& m : materials_) known += (known.empty() ? "" : ", ") + m.name;
-  throw Error(fmt::format("{}: unknown material '{}' (defined: {})", context, name,
+  throw Error(fmt::format("{}: unknown material '{}' (defined: {})", context, shown(name),
                           known.empty() ? "none" : known));
 }
 

@@ -1,6 +1,7 @@
 // User sub-sphere tables: parsing with errors that name the file and line, connectivity,
 // and writing a table in mm for other DEM codes.
 #include "soydem/io/file_input.hpp"
+#include "soydem/io/text.hpp"
 #include "soydem/shapes.hpp"
 
 #include <fmt/core.h>
@@ -77,11 +78,11 @@ double parse_length_with_unit(const std::string& text, const std::string& contex
   const std::string number = trim(t.substr(0, end)), unit = t.substr(end);
   double value = 0;
   if (unit.empty())
-    throw Error(fmt::format("{}: '{}' needs a unit, e.g. 7.6mm or 0.0076m", context, text));
+    throw Error(fmt::format("{}: '{}' needs a unit, e.g. 7.6mm or 0.0076m", context, shown(text)));
   if (!parse_number(number, value))
-    throw Error(fmt::format("{}: '{}' is not a length (e.g. 7.6mm or 0.0076m)", context, text));
+    throw Error(fmt::format("{}: '{}' is not a length (e.g. 7.6mm or 0.0076m)", context, shown(text)));
   const auto metres = metres_per_length_unit(unit);
-  if (!metres) throw Error(fmt::format("{}: unknown unit '{}' in '{}' (use m, cm or mm)", context, unit, text));
+  if (!metres) throw Error(fmt::format("{}: unknown unit '{}' in '{}' (use m, cm or mm)", context, shown(unit), shown(text)));
   return value * *metres;
 }
 

@@ -103,6 +103,11 @@ std::vector<BrokenCase> cases() {
       {"missing_pair", replace(b, "interactions:\n  - {materials: [glass, glass], restitution: 0.5, friction: 0.3}\n", ""),
        "glass", 0},
       {"unknown_law", b + "contact: {law: hooke}\n", "unknown contact law 'hooke'", 14},
+      // A 100 000-character name was quoted whole; it is cut to its start and its length.
+      {"unknown_law_very_long", b + "contact: {law: " + std::string(100000, 'h') + "}\n",
+       "unknown contact law '" + std::string(60, 'h') + "... (100000 characters)'", 14},
+      {"unknown_material_very_long", replace(b, "ball: {material: glass", "ball: {material: " + std::string(5000, 'w')),
+       "unknown material '" + std::string(60, 'w') + "... (5000 characters)'", 0},
       {"unknown_rolling", b + "contact: {rolling: sticky}\n", "unknown rolling friction law 'sticky'", 14},
       {"linear_without_stiffness", b + "contact: {law: linear}\n", "needs normal_stiffness", 7},
       {"template_no_shape", replace(b, "ball: {material: glass, sphere: {radius: 0.01}}", "ball: {material: glass}"),
