@@ -43,6 +43,7 @@ struct RunReport {
   double steps_per_s = 0;
   double particle_steps_per_s = 0;
   double sphere_steps_per_s = 0;
+  std::int64_t neighbour_rebuilds = 0;  // neighbour list rebuilds during this run (not the loader's first build)
   std::string ended_by;             // "duration", what the stop predicate said, or "signal SIGINT"
   int signal = 0;                   // the signal that interrupted the run (SIGINT, SIGTERM), else 0
   std::string checkpoint;           // path of the last checkpoint written, if any

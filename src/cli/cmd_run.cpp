@@ -49,6 +49,11 @@ void print_report(const Scenario& sc, const RunReport& r, const std::string& out
   fmt::print("  simulated          {:.6g} s in {} steps, ended by: {}\n", r.simulated_time, r.steps, r.ended_by);
   fmt::print("  wall time          {:.3f} s  ({:.0f} steps/s, {:.3g} particle-steps/s, {:.3g} sphere-steps/s)\n",
              r.wall_time, r.steps_per_s, r.particle_steps_per_s, r.sphere_steps_per_s);
+  fmt::print("  neighbour lists    {} rebuilds, skin {:.3g} mm{}\n", r.neighbour_rebuilds, sim.skin() * 1e3,
+             r.neighbour_rebuilds > 0
+                 ? fmt::format(" (one every {:.0f} steps)",
+                               static_cast<double>(r.steps) / static_cast<double>(r.neighbour_rebuilds))
+                 : std::string());
   fmt::print("  threads            {}\n", omp_get_max_threads());
   if (!r.checkpoint.empty()) fmt::print("  checkpoint         {}\n", r.checkpoint);
   fmt::print("  output             {}/summary.json\n", out_dir);

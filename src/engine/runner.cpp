@@ -454,6 +454,11 @@ struct Runner::Impl {
   std::vector<std::uint64_t> factory_inserted;  // per timed factory
   std::vector<std::mt19937_64> factory_rng;
   std::unique_ptr<io::PvdCollection> pvd;
+  // The last walls frame written and the wall poses it shows: a frame whose walls have not
+  // moved since lists that file again instead of writing the same surfaces anew (a perforated
+  // deck is megabytes a frame).
+  std::string walls_frame;
+  std::vector<Pose> walls_frame_poses;
   double next_traj = 0, next_contact = 0, next_vtk = 0, next_checkpoint = 0;
   std::size_t next_snapshot = 0;
   double checkpoint_every = 0;
@@ -941,7 +946,17 @@ void Runner::write_vtk_frame() {
     write_ellipsoid_bodies_vtu(sim, epath);
     impl_->pvd->add(sim.time(), epath, 2, "", "ellipsoids");
   }
-  if (!sim.wall_groups().empty()) {
+  const auto same_pose = [](const Pose& a, const Pose& b) {
+    return a.translation == b.translation && a.rotation.coeffs() == b.rotation.coeffs();
+  };
+  const auto& groups = sim.wall_groups();
+  const bool walls_unmoved =
+      !impl_->walls_frame.empty() && impl_->walls_frame_poses.size() == groups.size() &&
+      std::equal(groups.begin(), groups.end(), impl_->walls_frame_poses.begin(),
+                 [&](const WallGroup& g, const Pose& p) { return same_pose(g.pose, p); });
+  if (walls_unmoved) {
+    impl_->pvd->add(sim.time(), impl_->walls_frame, 1, "", "walls");
+  } else if (!groups.empty()) {
     std::vector<SurfaceMesh> parts;
     for (const auto& w : sim.wall_groups()) {
       SurfaceMesh m;
@@ -959,6 +974,9 @@ void Runner::write_vtk_frame() {
     const std::string wpath = (fs::path(out_dir_) / wname).string();
     io::write_surface_vtu(wpath, merged.mesh, {io::DataArray::integers("wall_group", group)}, {}, vo);
     impl_->pvd->add(sim.time(), wpath, 1, "", "walls");
+    impl_->walls_frame = wpath;
+    impl_->walls_frame_poses.clear();
+    for (const auto& w : groups) impl_->walls_frame_poses.push_back(w.pose);
   }
   ++vtk_frame_;
 }
@@ -1194,6 +1212,7 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
   auto last_print = t0;
   const double t_start = sim.time();
   const std::int64_t step_start = sim.step_count();
+  const std::int64_t rebuilds_start = sim.neighbour_rebuilds();
   RunReport rep;
   rep.resumed = resumed;
   rep.ended_by = "duration";
@@ -1361,6 +1380,7 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
     rep.steps_per_s = rep.wall_time > 0 ? rep.steps / rep.wall_time : 0;
     rep.particle_steps_per_s = rep.steps_per_s * static_cast<double>(sim.bodies().size());
     rep.sphere_steps_per_s = rep.steps_per_s * static_cast<double>(sim.spheres().size());
+    rep.neighbour_rebuilds = std::max<std::int64_t>(0, sim.neighbour_rebuilds() - rebuilds_start);
   };
   // A run that ends with an error: summary.json says how, as far as it can still be written
   // (the error itself goes on to the caller).
@@ -1613,6 +1633,9 @@ void Runner::write_summary(const RunReport& r) const {
   j["steps_per_s"] = r.steps_per_s;
   j["particle_steps_per_s"] = r.particle_steps_per_s;
   j["sphere_steps_per_s"] = r.sphere_steps_per_s;
+  // How often the lists were rebuilt, as LIGGGHTS' "Neighbor list builds": a skin too small for
+  // the speeds (or a fast wall) shows as a build every few steps.
+  j["neighbour_lists"] = {{"skin_m", sim.skin()}, {"rebuilds", r.neighbour_rebuilds}};
   j["ended_by"] = r.ended_by;
   j["resumed"] = r.resumed;
   j["checkpoint"] = r.checkpoint.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.checkpoint);

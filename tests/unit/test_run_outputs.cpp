@@ -83,6 +83,33 @@ outputs: {vtk: 0.01, trajectories: 0.005, contacts: 0.005}
   EXPECT_TRUE(fs::exists(d / "out" / "contacts.csv"));
 }
 
+// summary.json and the run's table count the neighbour list rebuilds, as LIGGGHTS' "Neighbor list
+// builds": a sphere gliding at 1 m/s for 0.01 s with a 1 mm skin uses up half the skin every
+// 0.5 mm (and a step more), so the lists are rebuilt 19 times in the 9.9986 mm of the 2823 steps
+// of 3.54 µs (the loader's first build is not the run's).
+TEST(RunOutputs, TheSummaryCountsTheNeighbourListBuilds) {
+  const fs::path d = fresh_dir("soydem_run_builds");
+  const fs::path cfg = d / "glide.yaml";
+  std::ofstream(cfg) << R"(simulation: {duration: 0.01, gravity: [0, 0, 0], skin: 1 mm}
+presets: [J-17]
+templates:
+  ball: {material: soybean, sphere: {radius: 3 mm}}
+particles:
+  - {template: ball, position: [0, 0, 0], velocity: [1, 0, 0]}
+)";
+  int status = 0;
+  const std::string out =
+      shell_output(std::string(SOYDEM_BINARY) + " run " + cfg.string() + " --out " + (d / "out").string(), &status);
+  ASSERT_EQ(status, 0) << out;
+  std::ifstream sj(d / "out" / "summary.json");
+  const nlohmann::json s = nlohmann::json::parse(sj);
+  ASSERT_TRUE(s.contains("neighbour_lists")) << s.dump();
+  EXPECT_DOUBLE_EQ(s["neighbour_lists"]["skin_m"].get<double>(), 1e-3);
+  EXPECT_EQ(s["neighbour_lists"]["rebuilds"], 19);
+  EXPECT_EQ(s["total_steps"], 2823);
+  EXPECT_NE(out.find("neighbour lists    19 rebuilds, skin 1 mm (one every 149 steps)"), std::string::npos) << out;
+}
+
 // The series ends on the final state once. A duration that is a multiple of outputs.vtk (the
 // hopper example's 0.6 s at 0.01 s) gave two frames of the last step (particles_00060.vtu and
 // particles_00061.vtu, both at t = 0.600001 s), two datasets of one part at one time in the .pvd.
@@ -121,4 +148,50 @@ outputs: {vtk: 0.01}
   EXPECT_EQ(frames("0.02", "multiple"), 3u);      // t = 0, 0.01, 0.02 (the final state)
   EXPECT_EQ(frames("0.025", "not_multiple"), 4u);  // t = 0, 0.01, 0.02 and the final 0.025
   EXPECT_FALSE(fs::exists(d / "multiple" / "particles_00003.vtu"));
+}
+
+// Walls that have not moved since the last walls file are not written again: the series lists
+// that file at each later time (a perforated deck was 3.3 MB a frame, 530 MB for the
+// vibrating-sieve example). A moving wall is written at every frame, and a wall that starts
+// moving during the run is written from then on.
+TEST(RunOutputs, WallsAreWrittenOnlyWhenTheyHaveMoved) {
+  const fs::path d = fresh_dir("soydem_run_wall_frames");
+  auto walls_files = [&](const std::string& motion, const std::string& out) {
+    const fs::path cfg = d / (out + ".yaml");
+    std::ofstream(cfg) << R"(simulation: {duration: 0.05, gravity: [0, 0, -9.81]}
+presets: [J-17]
+templates:
+  ball: {material: soybean, sphere: {radius: 3 mm}}
+walls:
+  - {name: floor, type: plane, point: [0, 0, 0], normal: [0, 0, 1], material: galvanized-steel}
+  - {name: lid, type: box, lo: [-0.02, -0.02, 0.03], hi: [0.02, 0.02, 0.04], material: galvanized-steel)"
+                       << motion << R"(}
+particles:
+  - {template: ball, position: [0, 0, 0.01]}
+outputs: {vtk: 0.01}
+)";
+    int status = 0;
+    const std::string log =
+        shell_output(std::string(SOYDEM_BINARY) + " run " + cfg.string() + " --quiet --out " + (d / out).string(), &status);
+    EXPECT_EQ(status, 0) << log;
+    const nlohmann::json pvd = read_vtk(d / out / "series.pvd");
+    std::vector<std::string> listed;  // the walls file of each frame, in time order
+    for (const auto& ds : pvd["datasets"])
+      if (ds["part"].get<int>() == 1) {
+        listed.push_back(ds["file"].get<std::string>());
+        EXPECT_TRUE(fs::exists(d / out / listed.back())) << listed.back();
+      }
+    EXPECT_EQ(listed.size(), 6u) << out;  // t = 0, 0.01, ..., 0.05
+    return listed;
+  };
+  const auto still = walls_files("", "still");
+  for (const auto& f : still) EXPECT_EQ(f, "walls_00000.vtu");
+  EXPECT_FALSE(fs::exists(d / "still" / "walls_00001.vtu"));
+  const auto moving = walls_files(", motion: {velocity: [0, 0, 0.1]}", "moving");
+  EXPECT_EQ(std::set<std::string>(moving.begin(), moving.end()).size(), 6u);
+  // Still until t = 0.025 s: the frames at 0, 0.01 and 0.02 share the first file.
+  const auto later = walls_files(", motion: {start: 0.025, velocity: [0, 0, 0.1]}", "later");
+  EXPECT_EQ(later[1], later[0]);
+  EXPECT_EQ(later[2], later[0]);
+  EXPECT_EQ(std::set<std::string>(later.begin(), later.end()).size(), 4u);
 }
