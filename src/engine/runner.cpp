@@ -1174,6 +1174,14 @@ void Runner::resume(const std::string& checkpoint_path_in) {
                                 "all of it",
                                 file, out_dir_));
       impl_->pvd->add(t, frame.string(), part, group, name);
+      if (part == 1) {
+        // The walls as that file shows them (their motion is prescribed), so that the resumed
+        // run lists it again where the uninterrupted run would.
+        impl_->walls_frame = frame.string();
+        impl_->walls_frame_poses.clear();
+        for (const auto& w : sc_.sim->wall_groups())
+          impl_->walls_frame_poses.push_back(w.motion.stationary() ? w.initial_pose : w.motion.pose_at(t, w.initial_pose));
+      }
     }
   }
   const auto seed = r.get<std::uint64_t>();
