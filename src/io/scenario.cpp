@@ -206,16 +206,31 @@ void apply_override(YAML::Node root, const std::string& path, const std::string&
   }
 }
 
-void check_material(const ConfigNode& n, Material& m) {
+// A value far outside what any grain or machine material has is most likely a unit slip or a
+// typo (1.2 for 1200 kg/m^3, 30 for 0.30): a load warning, since the engine can run it.
+void warn_if_outside(const ConfigNode& n, const char* key, double v, double lo, double hi, const char* hint,
+                     std::vector<std::string>& warnings) {
+  if (v >= lo && v <= hi) return;
+  const ConfigNode k = n.at(key);
+  warnings.push_back(fmt::format("{}: '{}': {:g} is outside {:g} to {:g}, the range of real materials: {}; it is used as "
+                                 "given",
+                                 k.where(), k.path(), v, lo, hi, hint));
+}
+
+void check_material(const ConfigNode& n, Material& m, std::vector<std::string>& warnings) {
   n.check_keys({"density", "youngs_modulus", "poisson_ratio"});
   m.density = n.positive("density");
   m.youngs_modulus = n.positive("youngs_modulus");
   m.poisson_ratio = n.number("poisson_ratio");
   if (!(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5))
     n.at("poisson_ratio").fail(fmt::format("Poisson's ratio must lie in (-1, 0.5), got {}", m.poisson_ratio));
+  warn_if_outside(n, "density", m.density, 50, 25000,
+                  "the density is in kg/m^3 (soybean about 1200, steel 7850), not g/cm^3", warnings);
+  warn_if_outside(n, "youngs_modulus", m.youngs_modulus, 1e4, 1.2e12,
+                  "Young's modulus is in Pa (DEM grains 1e6 to 1e9, steel 2e11), not MPa", warnings);
 }
 
-PairCoefficients read_pair(const ConfigNode& n, PairCoefficients c, bool linear) {
+PairCoefficients read_pair(const ConfigNode& n, PairCoefficients c, bool linear, std::vector<std::string>& warnings) {
   c.restitution = n.number("restitution", c.restitution);
   if (!(c.restitution > 0 && c.restitution <= 1))
     (n.has("restitution") ? n.at("restitution") : n).fail(
@@ -237,6 +252,11 @@ PairCoefficients read_pair(const ConfigNode& n, PairCoefficients c, bool linear)
   nonneg("rolling_damping", c.rolling_damping);
   if (linear && !(c.normal_stiffness > 0))
     n.fail("the linear contact law needs normal_stiffness > 0 for this pair");
+  if (n.has("friction"))
+    warn_if_outside(n, "friction", c.friction, 0, 2, "grains on grains or walls have 0.1 to 1", warnings);
+  if (n.has("rolling_friction"))
+    warn_if_outside(n, "rolling_friction", c.rolling_friction, 0, 1,
+                    "the rolling friction coefficient is dimensionless, 0.001 to 0.3 for grains", warnings);
   return c;
 }
 
@@ -857,7 +877,7 @@ Scenario load_scenario(const std::string& text, const std::string& name,
     for (const auto& [name, node] : m->entries()) {
       Material mat;
       mat.name = name;
-      check_material(node, mat);
+      check_material(node, mat, sc.warnings);
       if (sim.materials().find(name)) node.fail(fmt::format("material '{}' is defined twice", name));
       sim.materials().add(mat);
     }
@@ -873,7 +893,7 @@ Scenario load_scenario(const std::string& text, const std::string& name,
       const int a = sim.materials().require(names[0].as_string(), names[0].where() + ": '" + names[0].path() + "'");
       const int b = sim.materials().require(names[1].as_string(), names[1].where() + ": '" + names[1].path() + "'");
       const PairCoefficients base = sim.materials().has_pair(a, b) ? sim.materials().pair(a, b) : PairCoefficients{};
-      sim.materials().set_pair(a, b, read_pair(item, base, linear));
+      sim.materials().set_pair(a, b, read_pair(item, base, linear, sc.warnings));
     }
   }
 

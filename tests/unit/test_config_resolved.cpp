@@ -241,6 +241,34 @@ TEST(StlUnit, DroppedTrianglesAreAWarningWithTheirCount) {
   fs::remove_all(dir);
 }
 
+// A material or pair value far outside real materials (a density in g/cm^3, a modulus in MPa,
+// friction 30 for 0.30) loads with a warning naming its key; values in range give none.
+TEST(ResolvedConfig, ValuesOutsideRealMaterialsAreWarnedAbout) {
+  auto warnings_with = [](const std::string& from, const std::string& to) {
+    std::string text = kMinimal;
+    const auto at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    if (at != std::string::npos) text.replace(at, from.size(), to);
+    return load_scenario_text(text, "w.yaml").warnings;
+  };
+  EXPECT_TRUE(warnings_with("", "").empty());
+  const auto density = warnings_with("density: 2800", "density: 2.8");
+  ASSERT_EQ(density.size(), 1u);
+  EXPECT_NE(density[0].find("w.yaml:"), std::string::npos) << density[0];
+  EXPECT_NE(density[0].find("'materials.glass.density': 2.8 is outside 50 to 25000"), std::string::npos) << density[0];
+  EXPECT_NE(density[0].find("not g/cm^3"), std::string::npos) << density[0];
+  const auto modulus = warnings_with("youngs_modulus: 4.8e10", "youngs_modulus: 2e13");
+  ASSERT_EQ(modulus.size(), 1u);
+  EXPECT_NE(modulus[0].find("'materials.glass.youngs_modulus': 2e+13 is outside"), std::string::npos) << modulus[0];
+  const auto friction = warnings_with("restitution: 0.5}", "restitution: 0.5, friction: 30}");
+  ASSERT_EQ(friction.size(), 1u);
+  EXPECT_NE(friction[0].find("'interactions.0.friction': 30 is outside 0 to 2"), std::string::npos) << friction[0];
+  EXPECT_TRUE(warnings_with("restitution: 0.5}", "restitution: 0.5, friction: 1.5, rolling_friction: 0.2}").empty());
+  const auto rolling = warnings_with("restitution: 0.5}", "restitution: 0.5, rolling_friction: 5}");
+  ASSERT_EQ(rolling.size(), 1u);
+  EXPECT_NE(rolling[0].find("'interactions.0.rolling_friction': 5 is outside 0 to 1"), std::string::npos) << rolling[0];
+}
+
 // A template's sphere list takes the same length units as every other input (m, cm, mm): one
 // clump written in each gives the same body.
 TEST(ResolvedConfig, SphereListsTakeMetresCentimetresAndMillimetres) {
