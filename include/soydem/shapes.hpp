@@ -116,7 +116,7 @@ struct MassOptions {
   // (volume, principal moments, centroid / size); the finer result is returned.
   double rel_tolerance = 2e-4;
   int initial_cells = 96;   // cells along the longest side of the first grid
-  int max_cells = 3072;     // refinement limit; not converged by then -> Error
+  int max_cells = 3072;     // refinement limit (raised for long thin bodies); not converged by then -> Error
   bool single_pass = false; // fast path: one grid of initial_cells, no convergence check
 
   // Fast path for per-particle rebuilds (size distributions): one 160-cell grid, about 1 ms

@@ -215,6 +215,13 @@ MassProperties union_mass_properties(const std::vector<SubSphere>& spheres,
                             "unit, or a number mistyped?",
                             sizes()));
 
+  // A long thin body (a straw or stalk as a chain of small spheres) needs cells small against
+  // its spheres, not against its length: the limit grows with length / smallest radius, as far
+  // as the grid's columns stay few enough to integrate in about a second.
+  const double aspect = std::max(half.x(), half.y()) / std::max(std::min(half.x(), half.y()), 1e-300);
+  const double by_radius = 128.0 * size / r_min, by_columns = std::sqrt(4e7 * aspect);
+  const int max_cells =
+      std::max(opt.max_cells, static_cast<int>(std::min({by_radius, by_columns, static_cast<double>(1 << 17)})));
   int cells = opt.initial_cells;
   MassProperties prev = from_moments(integrate_grid(spheres, origin, half, cells), origin);
   prev.cells = cells;
@@ -225,7 +232,7 @@ MassProperties union_mass_properties(const std::vector<SubSphere>& spheres,
   }
   while (true) {
     const int next_cells = cells * 2;
-    if (next_cells > opt.max_cells) {
+    if (next_cells > max_cells) {
       throw Error(fmt::format("mass properties did not converge to {:.2g} by {} cells ({}): spheres too small "
                               "against the size of the body for the grid",
                               opt.rel_tolerance, cells, sizes()));

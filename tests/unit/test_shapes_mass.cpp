@@ -107,6 +107,23 @@ TEST(ShapesMass, TwoOverlappingSpheresMatchLensFormula) {
   EXPECT_NEAR(lens_volume(r, r, r), 2 * kPi * h * h * (3 * r - h) / 3, 1e-22);
 }
 
+// A straw or stalk as a chain of 255 spheres (r = 1 mm, 1 mm apart, 256 mm long) did not
+// converge by the 3072 cells that suffice for seeds: the cells must be small against the
+// spheres, not the length. Only neighbours overlap (spheres two apart just touch), so the
+// volume is 255 spheres less 254 lenses.
+TEST(ShapesMass, ALongChainOfSmallSpheresConverges) {
+  const double r = 1e-3;
+  const int n = 255;
+  std::vector<SubSphere> chain;
+  for (int i = 0; i < n; ++i) chain.push_back({Vec3(i * r, 0, 0), r});
+  const MassProperties p = union_mass_properties(chain);
+  const double volume = n * sphere_volume(r) - (n - 1) * lens_volume(r, r, r);
+  EXPECT_NEAR(p.volume / volume, 1, 2e-4);
+  EXPECT_NEAR(p.centroid.x(), 0.5 * (n - 1) * r, 1e-9);
+  EXPECT_GT(p.cells, 3072);
+  EXPECT_LE(p.estimated_rel_error, 2e-4);
+}
+
 TEST(ShapesMass, UnionConvergesAndAgreesWithMonteCarlo) {
   for (const char* name : {"yan-13", "lv-9", "xu-13", "4b"}) {
     const auto m = build_model(name, find_variety("J-17").size);
