@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -207,14 +208,14 @@ void apply_override(YAML::Node root, const std::string& path, const std::string&
 }
 
 // A value far outside what any grain or machine material has is most likely a unit slip or a
-// typo (1.2 for 1200 kg/m^3, 30 for 0.30): a load warning, since the engine can run it.
+// typo (1.2 for 1200 kg/m^3, 30 for 0.30): a load warning, since the engine can run it. No upper
+// bound for densities and moduli: a "rigid" wall of E = 1e20 Pa or a heavy ball is a DEM device.
 void warn_if_outside(const ConfigNode& n, const char* key, double v, double lo, double hi, const char* hint,
                      std::vector<std::string>& warnings) {
   if (v >= lo && v <= hi) return;
   const ConfigNode k = n.at(key);
-  warnings.push_back(fmt::format("{}: '{}': {:g} is outside {:g} to {:g}, the range of real materials: {}; it is used as "
-                                 "given",
-                                 k.where(), k.path(), v, lo, hi, hint));
+  warnings.push_back(fmt::format("{}: '{}': {:g} is {} {:g}, beyond real materials: {}; it is used as given", k.where(),
+                                 k.path(), v, v < lo ? "below" : "above", v < lo ? lo : hi, hint));
 }
 
 void check_material(const ConfigNode& n, Material& m, std::vector<std::string>& warnings) {
@@ -224,9 +225,10 @@ void check_material(const ConfigNode& n, Material& m, std::vector<std::string>& 
   m.poisson_ratio = n.number("poisson_ratio");
   if (!(m.poisson_ratio > -1.0 && m.poisson_ratio < 0.5))
     n.at("poisson_ratio").fail(fmt::format("Poisson's ratio must lie in (-1, 0.5), got {}", m.poisson_ratio));
-  warn_if_outside(n, "density", m.density, 50, 25000,
+  constexpr double kNoBound = std::numeric_limits<double>::infinity();
+  warn_if_outside(n, "density", m.density, 50, kNoBound,
                   "the density is in kg/m^3 (soybean about 1200, steel 7850), not g/cm^3", warnings);
-  warn_if_outside(n, "youngs_modulus", m.youngs_modulus, 1e4, 1.2e12,
+  warn_if_outside(n, "youngs_modulus", m.youngs_modulus, 1e4, kNoBound,
                   "Young's modulus is in Pa (DEM grains 1e6 to 1e9, steel 2e11), not MPa", warnings);
 }
 

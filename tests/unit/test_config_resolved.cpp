@@ -255,18 +255,24 @@ TEST(ResolvedConfig, ValuesOutsideRealMaterialsAreWarnedAbout) {
   const auto density = warnings_with("density: 2800", "density: 2.8");
   ASSERT_EQ(density.size(), 1u);
   EXPECT_NE(density[0].find("w.yaml:"), std::string::npos) << density[0];
-  EXPECT_NE(density[0].find("'materials.glass.density': 2.8 is outside 50 to 25000"), std::string::npos) << density[0];
+  EXPECT_NE(density[0].find("'materials.glass.density': 2.8 is below 50"), std::string::npos) << density[0];
   EXPECT_NE(density[0].find("not g/cm^3"), std::string::npos) << density[0];
-  const auto modulus = warnings_with("youngs_modulus: 4.8e10", "youngs_modulus: 2e13");
-  ASSERT_EQ(modulus.size(), 1u);
-  EXPECT_NE(modulus[0].find("'materials.glass.youngs_modulus': 2e+13 is outside"), std::string::npos) << modulus[0];
+  // 4.8e10 Pa written in kPa, with a time step given (the automatic one of so soft a ball is
+  // longer than the run).
+  const auto modulus = warnings_with(
+      "duration: 0.01\ncontact: {law: hertz-mindlin}\nmaterials:\n  glass: {density: 2800, youngs_modulus: 4.8e10, "
+      "poisson_ratio: 0.2}",
+      "duration: 0.01\n  time_step: 1.0e-5\ncontact: {law: hertz-mindlin}\nmaterials:\n  glass: {density: 2800, "
+      "youngs_modulus: 4.8e3, poisson_ratio: 0.2}\n  hard: {density: 2.7e6, youngs_modulus: 1e20, poisson_ratio: 0.3}");
+  ASSERT_EQ(modulus.size(), 1u);  // a heavy, "rigid" material of a benchmark is not warned about
+  EXPECT_NE(modulus[0].find("'materials.glass.youngs_modulus': 4800 is below 10000"), std::string::npos) << modulus[0];
   const auto friction = warnings_with("restitution: 0.5}", "restitution: 0.5, friction: 30}");
   ASSERT_EQ(friction.size(), 1u);
-  EXPECT_NE(friction[0].find("'interactions.0.friction': 30 is outside 0 to 2"), std::string::npos) << friction[0];
+  EXPECT_NE(friction[0].find("'interactions.0.friction': 30 is above 2"), std::string::npos) << friction[0];
   EXPECT_TRUE(warnings_with("restitution: 0.5}", "restitution: 0.5, friction: 1.5, rolling_friction: 0.2}").empty());
   const auto rolling = warnings_with("restitution: 0.5}", "restitution: 0.5, rolling_friction: 5}");
   ASSERT_EQ(rolling.size(), 1u);
-  EXPECT_NE(rolling[0].find("'interactions.0.rolling_friction': 5 is outside 0 to 1"), std::string::npos) << rolling[0];
+  EXPECT_NE(rolling[0].find("'interactions.0.rolling_friction': 5 is above 1"), std::string::npos) << rolling[0];
 }
 
 // A template's sphere list takes the same length units as every other input (m, cm, mm): one
