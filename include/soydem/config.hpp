@@ -94,6 +94,7 @@ class ConfigNode {
 
  private:
   bool is_blank(const std::string& key) const;  // given with no value
+  std::string blank_note() const;                // "no value given: " for a null node, else ""
   [[noreturn]] void fail_blank(const std::string& key, const std::string& message) const;
   ConfigNode child(YAML::Node node, const std::string& key) const;
   nlohmann::ordered_json* resolved_slot() const;  // null without a tree

@@ -103,6 +103,9 @@ void ConfigNode::fail(const std::string& message) const {
   throw Error(fmt::format("{}: '{}': {}", where(), path_.empty() ? "(top level)" : path_, message));
 }
 
+// An entry written with nothing after its colon (`ball:`) is a null, not an empty map.
+std::string ConfigNode::blank_note() const { return node_.IsNull() ? "no value given: " : ""; }
+
 bool ConfigNode::is_blank(const std::string& key) const {
   return node_.IsMap() && node_[key].IsDefined() && node_[key].IsNull();
 }
@@ -122,7 +125,7 @@ void ConfigNode::fail_blank(const std::string& key, const std::string& message) 
 }
 
 ConfigNode ConfigNode::at(const std::string& key) const {
-  if (!node_.IsMap()) fail(fmt::format("expected a map with the key '{}'", key));
+  if (!node_.IsMap()) fail(fmt::format("{}expected a map with the key '{}'", blank_note(), key));
   YAML::Node c = node_[key];
   if (!c.IsDefined()) fail(fmt::format("missing required key '{}'", key));
   if (c.IsNull()) fail_blank(key, "no value given for this required key");
@@ -132,7 +135,7 @@ ConfigNode ConfigNode::at(const std::string& key) const {
 // A section or list header whose entries are all commented out reads as empty.
 ConfigNode ConfigNode::section(const std::string& key) const {
   if (!is_blank(key) && has(key)) return at(key);
-  if (!node_.IsMap()) fail(fmt::format("expected a map with the key '{}'", key));
+  if (!node_.IsMap()) fail(fmt::format("{}expected a map with the key '{}'", blank_note(), key));
   ConfigNode c = child(YAML::Node(YAML::NodeType::Map), key);
   c.record(nlohmann::ordered_json::object());
   return c;
@@ -157,7 +160,7 @@ std::vector<ConfigNode> ConfigNode::items() const {
 }
 
 std::vector<std::pair<std::string, ConfigNode>> ConfigNode::entries() const {
-  if (!node_.IsMap()) fail("expected a map");
+  if (!node_.IsMap()) fail(blank_note() + "expected a map");
   if (auto* slot = resolved_slot()) ensure_object(*slot, node_);
   std::vector<std::pair<std::string, ConfigNode>> out;
   for (auto it = node_.begin(); it != node_.end(); ++it) {
@@ -328,7 +331,7 @@ void ConfigNode::check_keys(std::initializer_list<const char*> allowed) const {
 }
 
 void ConfigNode::check_keys(const std::set<std::string>& allowed) const {
-  if (!node_.IsMap()) fail("expected a map of keys");
+  if (!node_.IsMap()) fail(blank_note() + "expected a map of keys");
   for (auto it = node_.begin(); it != node_.end(); ++it) {
     const std::string key = it->first.as<std::string>();
     if (allowed.count(key)) continue;
