@@ -20,6 +20,16 @@ using soydem::testing::fresh_dir;
 using soydem::testing::read_vtk;
 using soydem::testing::shell_output;
 
+// Writes `text` as DIR/NAME.yaml and runs it (`soydem run --quiet --out DIR/NAME`).
+void run_scenario(const fs::path& d, const std::string& name, const std::string& text) {
+  const fs::path cfg = d / (name + ".yaml");
+  std::ofstream(cfg) << text;
+  int status = 0;
+  const std::string log =
+      shell_output(std::string(SOYDEM_BINARY) + " run " + cfg.string() + " --quiet --out " + (d / name).string(), &status);
+  EXPECT_EQ(status, 0) << log;
+}
+
 }  // namespace
 
 TEST(ModelVtk, SpheresOfYan13ReadBackWithTheirRadii) {
@@ -116,8 +126,7 @@ particles:
 TEST(RunOutputs, TheSeriesEndsOnTheFinalStateOnce) {
   const fs::path d = fresh_dir("soydem_run_final_frame");
   auto frames = [&](const std::string& duration, const std::string& out) {
-    const fs::path cfg = d / (out + ".yaml");
-    std::ofstream(cfg) << "simulation: {duration: " << duration << R"(, gravity: [0, 0, -9.81]}
+    run_scenario(d, out, "simulation: {duration: " + duration + R"(, gravity: [0, 0, -9.81]}
 presets: [J-17]
 templates:
   ball: {material: soybean, sphere: {radius: 3 mm}}
@@ -126,11 +135,7 @@ walls:
 particles:
   - {template: ball, position: [0, 0, 0.01]}
 outputs: {vtk: 0.01}
-)";
-    int status = 0;
-    const std::string log =
-        shell_output(std::string(SOYDEM_BINARY) + " run " + cfg.string() + " --quiet --out " + (d / out).string(), &status);
-    EXPECT_EQ(status, 0) << log;
+)");
     std::ifstream sj(d / out / "summary.json");
     const double end = nlohmann::json::parse(sj)["simulated_time_s"].get<double>();
     const nlohmann::json pvd = read_vtk(d / out / "series.pvd");
@@ -157,23 +162,18 @@ outputs: {vtk: 0.01}
 TEST(RunOutputs, WallsAreWrittenOnlyWhenTheyHaveMoved) {
   const fs::path d = fresh_dir("soydem_run_wall_frames");
   auto walls_files = [&](const std::string& motion, const std::string& out) {
-    const fs::path cfg = d / (out + ".yaml");
-    std::ofstream(cfg) << R"(simulation: {duration: 0.05, gravity: [0, 0, -9.81]}
+    run_scenario(d, out, R"(simulation: {duration: 0.05, gravity: [0, 0, -9.81]}
 presets: [J-17]
 templates:
   ball: {material: soybean, sphere: {radius: 3 mm}}
 walls:
   - {name: floor, type: plane, point: [0, 0, 0], normal: [0, 0, 1], material: galvanized-steel}
-  - {name: lid, type: box, lo: [-0.02, -0.02, 0.03], hi: [0.02, 0.02, 0.04], material: galvanized-steel)"
-                       << motion << R"(}
+  - {name: lid, type: box, lo: [-0.02, -0.02, 0.03], hi: [0.02, 0.02, 0.04], material: galvanized-steel)" +
+                             motion + R"(}
 particles:
   - {template: ball, position: [0, 0, 0.01]}
 outputs: {vtk: 0.01}
-)";
-    int status = 0;
-    const std::string log =
-        shell_output(std::string(SOYDEM_BINARY) + " run " + cfg.string() + " --quiet --out " + (d / out).string(), &status);
-    EXPECT_EQ(status, 0) << log;
+)");
     const nlohmann::json pvd = read_vtk(d / out / "series.pvd");
     std::vector<std::string> listed;  // the walls file of each frame, in time order
     for (const auto& ds : pvd["datasets"])
