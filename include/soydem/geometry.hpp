@@ -134,6 +134,8 @@ struct WallGroup {
   std::vector<std::shared_ptr<const WallShape>> shapes;
   Motion motion;
   Pose initial_pose;
+  // Where the prescribed motion puts the group at time t (what the engine sets `pose` to).
+  Pose pose_at(double t) const { return motion.stationary() ? initial_pose : motion.pose_at(t, initial_pose); }
 
   // Filled by the engine every step: pose now, and the total force and torque (about the
   // group's local origin, in world axes) the particles exert on the group.

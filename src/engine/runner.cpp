@@ -1179,8 +1179,7 @@ void Runner::resume(const std::string& checkpoint_path_in) {
         // run lists it again where the uninterrupted run would.
         impl_->walls_frame = frame.string();
         impl_->walls_frame_poses.clear();
-        for (const auto& w : sc_.sim->wall_groups())
-          impl_->walls_frame_poses.push_back(w.motion.stationary() ? w.initial_pose : w.motion.pose_at(t, w.initial_pose));
+        for (const auto& w : sc_.sim->wall_groups()) impl_->walls_frame_poses.push_back(w.pose_at(t));
       }
     }
   }

@@ -562,7 +562,7 @@ void Simulation::advance_bodies(double dt) {
 }
 
 void Simulation::update_walls() {
-  for (auto& w : walls_) w.pose = w.motion.stationary() ? w.initial_pose : w.motion.pose_at(time_, w.initial_pose);
+  for (auto& w : walls_) w.pose = w.pose_at(time_);
 }
 
 void Simulation::step() {
