@@ -319,11 +319,12 @@ MotionSegment read_oscillation(const ConfigNode& s) {
   if (!std::isfinite(m.frequency)) s.at("period").fail("the period is too short");
   auto degrees = [](const ConfigNode& a) { return a.as_angle_deg() * kPi / 180; };
   if (s.has("amplitude")) m.amplitude = s.length_vec3("amplitude");
-  if (const auto ph = s.has("phase_deg") ? std::optional<ConfigNode>(s.at("phase_deg")) : std::nullopt) {
-    if (ph->is_scalar()) m.phase = Vec3::Constant(degrees(*ph));
-    else if (ph->is_sequence() && ph->items().size() == 3)
-      for (int i = 0; i < 3; ++i) m.phase[i] = degrees(ph->items()[static_cast<std::size_t>(i)]);
-    else ph->fail("expected one phase for the three axes, or a list of three [x, y, z] (degrees)");
+  if (s.has("phase_deg")) {
+    const ConfigNode ph = s.at("phase_deg");
+    if (ph.is_scalar()) m.phase = Vec3::Constant(degrees(ph));
+    else if (ph.is_sequence() && ph.items().size() == 3)
+      for (int i = 0; i < 3; ++i) m.phase[i] = degrees(ph.items()[static_cast<std::size_t>(i)]);
+    else ph.fail("expected one phase for the three axes, or a list of three [x, y, z] (degrees)");
   }
   if (s.has("angular_amplitude_deg")) {
     m.angular_amplitude = degrees(s.at("angular_amplitude_deg"));
