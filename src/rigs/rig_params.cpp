@@ -30,9 +30,9 @@ double parse_param_value(const std::string& text, const std::string& unit, const
     v = std::stod(s, &used);
   } catch (const std::out_of_range&) {
     // "1e400", and "1e-320" (below the smallest normal number) too: they are numbers.
-    throw Error(fmt::format("{}: '{}' is beyond the range of a floating-point number", what, text));
+    throw Error(fmt::format("{}: '{}' is beyond the range of a floating-point number", what, shown(text)));
   } catch (...) {
-    throw Error(fmt::format("{}: '{}' is not a number", what, text));
+    throw Error(fmt::format("{}: '{}' is not a number", what, shown(text)));
   }
   const std::string suffix = s.substr(used);
   double factor = 1;
