@@ -42,6 +42,11 @@ struct BodyTemplate {
   void finalize();
 };
 
+// The template grown uniformly by `factor` about its centre of mass (EDEM's "scale" size
+// distribution): every length times factor, the mass times factor^3 and the moments of inertia
+// times factor^5 (exact for a body of uniform density), the same material and frames.
+BodyTemplate scaled_template(const BodyTemplate& t, double factor);
+
 // A single solid sphere of radius r and density rho.
 BodyTemplate make_sphere_template(const std::string& name, double radius, double density,
                                   int material);

@@ -257,6 +257,20 @@ class SeedSizeSampler {
   PortableNormal normal_;
 };
 
+// Per-particle scale factors for a template grown as a whole (scaled_template): a normal of
+// mean 1 and standard deviation relative_sd, truncated at +-truncation_sd standard deviations
+// (the same bounds, checks and draws as one dimension of SeedSizeSampler).
+class ScaleSampler {
+ public:
+  ScaleSampler(double relative_sd, double truncation_sd, std::uint64_t seed);
+  double next();
+
+ private:
+  double relative_sd_, truncation_sd_;
+  std::mt19937_64 rng_;
+  PortableNormal normal_;
+};
+
 // ---------------------------------------------------------------------------------------
 // Pictures
 // ---------------------------------------------------------------------------------------

@@ -1,9 +1,11 @@
 // The `factories:` section: particles placed without overlap in a box region (random
-// sequential addition or a jittered lattice), optionally each with its own seed size drawn
-// from the variety's size distribution (the model is rebuilt at that size).
+// sequential addition or a jittered lattice), optionally each with its own size: a model
+// template rebuilt at a seed size drawn from the size distribution, or any template grown as a
+// whole by a drawn factor.
 #include "rigs/config_sections.hpp"
 
 #include "soydem/factory.hpp"
+#include "soydem/io/text.hpp"
 #include "soydem/shapes.hpp"
 
 #include <fmt/core.h>
@@ -63,38 +65,66 @@ void build_factories(const ConfigNode& factories, const std::optional<ConfigNode
     // One template per particle when sizes are sampled, else the named template for all.
     std::vector<int> tmpl(static_cast<std::size_t>(count), it->second);
     if (auto sd = f.find("size_distribution")) {
-      sd->check_keys({"relative_sd", "truncation_sd"});
-      if (!templates || !templates->has(tn) || !templates->at(tn).has("model"))
-        sd->fail(fmt::format("a size distribution needs a model template ('{}' has no 'model')", tn));
-      const ConfigNode t = templates->at(tn);
-      // Copied, not a reference into the template table: add_template below grows it (valgrind
-      // found the loop reading the material from the table's freed block).
-      const int material = sim.templates()[it->second].material;
-      std::string variety;
-      SeedSize mean;
-      if (t.has("size")) {
-        const ConfigNode s = t.at("size");
-        mean = {s.length("L"), s.length("W"), s.length("T")};
-        check_seed_size(mean, s.where() + ": '" + s.path() + "'");
-      } else {
-        variety = find_variety(t.string("variety")).name;
-        mean = find_variety(variety).size;
-      }
-      SizeDistribution dist;
-      dist.mean = mean;
-      dist.relative_sd = sd->number("relative_sd", dist.relative_sd);
-      dist.truncation_sd = sd->positive("truncation_sd", dist.truncation_sd);
-      if (!(dist.relative_sd >= 0 && dist.relative_sd <= kMaxRelativeSd))
+      sd->check_keys({"relative_sd", "truncation_sd", "by"});
+      // A model template is rebuilt at a sampled L, W, T (by: dimensions, its default); any
+      // template can instead be grown as a whole by a sampled factor (by: scale).
+      const bool is_model = templates && templates->has(tn) && templates->at(tn).has("model");
+      const std::string by = sd->string("by", is_model ? "dimensions" : "scale");
+      if (by != "dimensions" && by != "scale")
+        sd->at("by").fail(fmt::format("unknown size distribution '{}' (use dimensions or scale)", shown(by)));
+      if (by == "dimensions" && !is_model)
+        sd->at("by").fail(fmt::format("sampled dimensions need a model template ('{}' has no 'model'): use 'by: "
+                                      "scale' to grow the whole particle by a sampled factor",
+                                      shown(tn)));
+      const double relative_sd = sd->number("relative_sd", SizeDistribution{}.relative_sd);
+      const double truncation_sd = sd->positive("truncation_sd", SizeDistribution{}.truncation_sd);
+      if (!(relative_sd >= 0 && relative_sd <= kMaxRelativeSd))
         sd->at("relative_sd").fail(fmt::format("must lie in [0, {:g}]", kMaxRelativeSd));
-      const MassConvention conv = parse_mass_convention(t.string("mass_convention", "union"), t.where());
-      const double density = sim.materials()[material].density;
-      const std::string model = t.string("model");
-      SeedSizeSampler sampler(dist, req.seed ^ 0x5eedULL);
-      for (long long i = 0; i < count; ++i) {
-        const ParticleModel m = build_model(model, sampler.next(), variety);
-        BodyTemplate bt = make_body_template(m, density, material, conv, MassOptions::fast());
-        bt.name = fmt::format("{}#{}", tn, i);
-        tmpl[static_cast<std::size_t>(i)] = sim.add_template(std::move(bt));
+      // The sampler's own limits, named here at their keys (its error named neither file nor key).
+      if (truncation_sd < 0.5) sd->at("truncation_sd").fail("must be at least 0.5 (standard deviations)");
+      if (relative_sd * truncation_sd >= 0.9)
+        sd->at(sd->has("truncation_sd") ? "truncation_sd" : "relative_sd")
+            .fail(fmt::format("relative_sd x truncation_sd is {:g}: it must be below 0.9, so that every sampled size "
+                              "stays above a tenth of the template's",
+                              relative_sd * truncation_sd));
+      if (by == "scale") {
+        // The named template itself, scaled: copied first, as add_template grows the table.
+        const BodyTemplate base = sim.templates()[it->second];
+        ScaleSampler sampler(relative_sd, truncation_sd, req.seed ^ 0x5eedULL);
+        for (long long i = 0; i < count; ++i) {
+          BodyTemplate bt = scaled_template(base, sampler.next());
+          bt.name = fmt::format("{}#{}", tn, i);
+          tmpl[static_cast<std::size_t>(i)] = sim.add_template(std::move(bt));
+        }
+      } else {
+        const ConfigNode t = templates->at(tn);
+        // Copied, not a reference into the template table: add_template below grows it (valgrind
+        // found the loop reading the material from the table's freed block).
+        const int material = sim.templates()[it->second].material;
+        std::string variety;
+        SeedSize mean;
+        if (t.has("size")) {
+          const ConfigNode s = t.at("size");
+          mean = {s.length("L"), s.length("W"), s.length("T")};
+          check_seed_size(mean, s.where() + ": '" + s.path() + "'");
+        } else {
+          variety = find_variety(t.string("variety")).name;
+          mean = find_variety(variety).size;
+        }
+        SizeDistribution dist;
+        dist.mean = mean;
+        dist.relative_sd = relative_sd;
+        dist.truncation_sd = truncation_sd;
+        const MassConvention conv = parse_mass_convention(t.string("mass_convention", "union"), t.where());
+        const double density = sim.materials()[material].density;
+        const std::string model = t.string("model");
+        SeedSizeSampler sampler(dist, req.seed ^ 0x5eedULL);
+        for (long long i = 0; i < count; ++i) {
+          const ParticleModel m = build_model(model, sampler.next(), variety);
+          BodyTemplate bt = make_body_template(m, density, material, conv, MassOptions::fast());
+          bt.name = fmt::format("{}#{}", tn, i);
+          tmpl[static_cast<std::size_t>(i)] = sim.add_template(std::move(bt));
+        }
       }
     }
     if (rate > 0) {

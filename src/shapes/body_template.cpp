@@ -51,6 +51,23 @@ void BodyTemplate::finalize() {
   bounding_radius = reach;
 }
 
+BodyTemplate scaled_template(const BodyTemplate& t, double factor) {
+  if (!(factor > 0) || !std::isfinite(factor))
+    throw Error(fmt::format("body template '{}': a scale factor must be > 0 (got {})", t.name, factor));
+  BodyTemplate s = t;
+  for (auto& sphere : s.spheres) {
+    sphere.center *= factor;
+    sphere.radius *= factor;
+  }
+  s.semi_axes *= factor;
+  s.com_in_shape_frame *= factor;
+  const double f2 = factor * factor, f3 = f2 * factor;
+  s.mass = t.mass * f3;
+  s.principal_inertia = t.principal_inertia * (f3 * f2);
+  s.finalize();
+  return s;
+}
+
 BodyTemplate make_sphere_template(const std::string& name, double radius, double density,
                                   int material) {
   if (!(radius > 0) || !std::isfinite(radius))

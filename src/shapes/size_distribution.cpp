@@ -15,6 +15,25 @@ double open_uniform(std::mt19937_64& rng) {
   return (static_cast<double>(rng() >> 11) + 0.5) * (1.0 / 9007199254740992.0);
 }
 
+void check_spread(double relative_sd, double truncation_sd) {
+  if (!std::isfinite(relative_sd) || relative_sd < 0 || relative_sd > kMaxRelativeSd)
+    throw Error(fmt::format("size distribution: relative sd must be in [0, {:g}], got {}", kMaxRelativeSd,
+                            relative_sd));
+  if (!std::isfinite(truncation_sd) || truncation_sd < 0.5)
+    throw Error(fmt::format("size distribution: truncation must be >= 0.5 sd, got {}", truncation_sd));
+  if (relative_sd * truncation_sd >= 0.9)
+    throw Error("size distribution: relative sd x truncation must be < 0.9 (sizes stay > 0)");
+}
+
+// 1 + relative_sd z, z a standard normal within +-truncation_sd.
+double truncated_factor(std::mt19937_64& rng, PortableNormal& normal, double relative_sd, double truncation_sd) {
+  if (relative_sd == 0) return 1;
+  while (true) {  // acceptance >= 38 % for truncation >= 0.5 sd
+    const double z = normal(rng);
+    if (std::abs(z) <= truncation_sd) return 1 + relative_sd * z;
+  }
+}
+
 }  // namespace
 
 double PortableNormal::operator()(std::mt19937_64& rng) {
@@ -33,23 +52,19 @@ double PortableNormal::operator()(std::mt19937_64& rng) {
 SeedSizeSampler::SeedSizeSampler(const SizeDistribution& d, std::uint64_t seed)
     : dist_(d), rng_(seed) {
   check_seed_size(d.mean, "size distribution mean");
-  if (!std::isfinite(d.relative_sd) || d.relative_sd < 0 || d.relative_sd > kMaxRelativeSd)
-    throw Error(fmt::format("size distribution: relative sd must be in [0, {:g}], got {}", kMaxRelativeSd,
-                            d.relative_sd));
-  if (!std::isfinite(d.truncation_sd) || d.truncation_sd < 0.5)
-    throw Error(fmt::format("size distribution: truncation must be >= 0.5 sd, got {}",
-                            d.truncation_sd));
-  if (d.relative_sd * d.truncation_sd >= 0.9)
-    throw Error("size distribution: relative sd x truncation must be < 0.9 (sizes stay > 0)");
+  check_spread(d.relative_sd, d.truncation_sd);
 }
 
 double SeedSizeSampler::truncated(double mean) {
-  if (dist_.relative_sd == 0) return mean;
-  while (true) {  // acceptance >= 38 % for truncation >= 0.5 sd
-    const double z = normal_(rng_);
-    if (std::abs(z) <= dist_.truncation_sd) return mean * (1 + dist_.relative_sd * z);
-  }
+  return mean * truncated_factor(rng_, normal_, dist_.relative_sd, dist_.truncation_sd);
 }
+
+ScaleSampler::ScaleSampler(double relative_sd, double truncation_sd, std::uint64_t seed)
+    : relative_sd_(relative_sd), truncation_sd_(truncation_sd), rng_(seed) {
+  check_spread(relative_sd, truncation_sd);
+}
+
+double ScaleSampler::next() { return truncated_factor(rng_, normal_, relative_sd_, truncation_sd_); }
 
 SeedSize SeedSizeSampler::next() {
   double v[3] = {truncated(dist_.mean.L), truncated(dist_.mean.W), truncated(dist_.mean.T)};

@@ -330,6 +330,24 @@ std::vector<BrokenCase> cases() {
       {"factory_start_after_end",
        b + "factories:\n  - {template: ball, count: 3, rate: 5, start: 0.5, region: {lo: [0, 0, 0.1], hi: [1, 1, 1]}}\n",
        "'factories.0.start': the factory's first particle would come at 0.5 s, not before the end of the run", 15},
+      // Size distributions: a sphere template has no dimensions to sample (only a scale), and the
+      // sampler's own limits are named at their keys (they named neither file nor key).
+      {"size_by_dimensions_without_model",
+       b + "factories:\n  - {template: ball, count: 3, region: {lo: [0, 0, 0.1], hi: [1, 1, 1]},\n"
+           "     size_distribution: {relative_sd: 0.05, by: dimensions}}\n",
+       "'factories.0.size_distribution.by': sampled dimensions need a model template ('ball' has no 'model')", 16},
+      {"size_by_unknown",
+       b + "factories:\n  - {template: ball, count: 3, region: {lo: [0, 0, 0.1], hi: [1, 1, 1]},\n"
+           "     size_distribution: {by: volume}}\n",
+       "'factories.0.size_distribution.by': unknown size distribution 'volume' (use dimensions or scale)", 16},
+      {"size_spread_reaches_zero",
+       b + "factories:\n  - {template: ball, count: 3, region: {lo: [0, 0, 0.1], hi: [1, 1, 1]},\n"
+           "     size_distribution: {relative_sd: 0.2, truncation_sd: 4.5}}\n",
+       "'factories.0.size_distribution.truncation_sd': relative_sd x truncation_sd is 0.9: it must be below 0.9", 16},
+      {"size_truncation_too_tight",
+       b + "factories:\n  - {template: ball, count: 3, region: {lo: [0, 0, 0.1], hi: [1, 1, 1]},\n"
+           "     size_distribution: {truncation_sd: 0.2}}\n",
+       "'factories.0.size_distribution.truncation_sd': must be at least 0.5", 16},
       // Small messages that said the wrong thing: an overflowing radius was "mass must be > 0 (got
       // inf)" at the template; a key twice on one line was "lines 9 and 9".
       {"radius_overflows", replace(b, "radius: 0.01", "radius: 1e300"),

@@ -7,9 +7,16 @@
 //    mean and standard deviation within 3 standard errors of the truncated normal's, every
 //    size within the truncation bounds with the tails populated, and a Kolmogorov-Smirnov
 //    test against the truncated normal's distribution function (fixed seed).
+//  - `by: scale` grows any template as a whole: 2000 spheres of r = 3 mm with relative_sd 0.1,
+//    truncation_sd 2 give radii that follow that truncated normal (same tests), each with the
+//    mass and moment of inertia of a solid sphere of its radius; a two-sphere clump and a 5-ball
+//    seed keep their shape (every length one factor times the template's), their mass grows
+//    by that factor cubed and their moments by its fifth power, and agree with the mass
+//    properties computed afresh from the scaled spheres.
 //  - no two bounding spheres overlap; no particle touches a wall (a floor at the bottom of
 //    the region and a sheet through its middle); the engine finds no touching contact.
 #include "soydem/config.hpp"
+#include "soydem/shapes.hpp"
 
 #include <fmt/core.h>
 #include <gtest/gtest.h>
@@ -166,4 +173,121 @@ TEST(FactoryFromConfig, SameSeedSamePlacementOtherSeedOther) {
   }
   EXPECT_EQ(same_ab, a.sim->bodies().size());
   EXPECT_LT(same_ac, 10u);
+}
+
+namespace {
+
+const char* kScaled = R"(simulation:
+  duration: 0.01
+  seed: 77
+materials:
+  bean: {density: 1200, youngs_modulus: 2.0e8, poisson_ratio: 0.3}
+interactions:
+  - {materials: [bean, bean], restitution: 0.5, friction: 0.4}
+templates:
+  ball: {material: bean, sphere: {radius: 3 mm}}
+  pea: {material: bean, unit: mm, spheres: [[0, 0, 0, 3], [2.5, 0.5, 0, 2]]}
+  seed: {material: bean, model: yan-5, variety: J-17}
+factories:
+  - {template: ball, count: 2000, method: lattice, region: {lo: [0, 0, 0], hi: [0.2, 0.2, 0.1]},
+     size_distribution: {relative_sd: 0.1, truncation_sd: 2}}
+  - {template: pea, count: 60, region: {lo: [0.3, 0, 0], hi: [0.4, 0.1, 0.1]},
+     size_distribution: {relative_sd: 0.1}}
+  - {template: seed, count: 40, region: {lo: [0.5, 0, 0], hi: [0.6, 0.1, 0.1]},
+     size_distribution: {relative_sd: 0.1, by: scale}}
+)";
+
+const BodyTemplate& named(const Simulation& sim, const std::string& name) {
+  for (const auto& t : sim.templates())
+    if (t.name == name) return t;
+  throw Error("no template " + name);
+}
+
+// Every body made from `base`: its template must be base grown by one factor s (each sphere's
+// centre and radius, to rounding), mass s^3 and moments s^5 of base's; returns the factors.
+std::vector<double> scale_factors(const Simulation& sim, const BodyTemplate& base, const std::string& prefix) {
+  std::vector<double> factors;
+  for (const auto& t : sim.templates()) {
+    if (t.name.rfind(prefix + "#", 0) != 0) continue;
+    const double s = t.spheres[0].radius / base.spheres[0].radius;
+    EXPECT_EQ(t.spheres.size(), base.spheres.size()) << t.name;
+    for (std::size_t k = 0; k < t.spheres.size(); ++k) {
+      EXPECT_NEAR(t.spheres[k].radius, s * base.spheres[k].radius, 1e-15) << t.name;
+      EXPECT_LT((t.spheres[k].center - s * base.spheres[k].center).norm(), 1e-15) << t.name;
+    }
+    EXPECT_NEAR(t.mass / base.mass, s * s * s, 1e-13) << t.name;
+    for (int d = 0; d < 3; ++d)
+      EXPECT_NEAR(t.principal_inertia[d] / base.principal_inertia[d], std::pow(s, 5), 1e-13) << t.name;
+    EXPECT_NEAR(t.bounding_radius, s * base.bounding_radius, 1e-15) << t.name;
+    EXPECT_EQ(t.material, base.material);
+    factors.push_back(s);
+  }
+  return factors;
+}
+
+}  // namespace
+
+TEST(FactoryFromConfig, ScaledSphereRadiiFollowTheTruncatedNormal) {
+  Scenario sc = load_scenario_text(kScaled, "scaled.yaml");
+  const Simulation& sim = *sc.sim;
+  ASSERT_EQ(sim.bodies().size(), 2100u);
+  std::vector<double> radii;
+  const double rho = 1200, r0 = 3e-3;
+  for (std::size_t i = 0; i < sim.bodies().size(); ++i) {
+    const BodyTemplate& t = sim.templates()[sim.bodies().template_index[i]];
+    if (t.name.rfind("ball#", 0) != 0) continue;
+    ASSERT_EQ(t.spheres.size(), 1u);
+    const double r = t.spheres[0].radius;
+    const double m = rho * 4.0 / 3.0 * kPi * r * r * r;
+    EXPECT_NEAR(t.mass, m, 1e-13 * m) << t.name;
+    EXPECT_NEAR(t.principal_inertia.x(), 0.4 * m * r * r, 1e-13 * 0.4 * m * r * r) << t.name;
+    EXPECT_EQ(t.principal_inertia.x(), t.principal_inertia.z()) << t.name;
+    radii.push_back(r);
+  }
+  ASSERT_EQ(radii.size(), 2000u);
+  const double k = 2, sigma = 0.1 * r0, n = 2000;
+  const double pdf_k = std::exp(-0.5 * k * k) / std::sqrt(2 * kPi);
+  const double sigma_t = sigma * std::sqrt(1 - 2 * k * pdf_k / (phi_cdf(k) - phi_cdf(-k)));  // 0.8796 sigma
+  const Stats s = stats(radii, r0, sigma, k);
+  std::printf("radius: mean %.5f mm (3), sd %.5f mm (truncated normal %.5f), range [%.3f, %.3f] sd, KS D = %.4f\n",
+              1e3 * s.mean, 1e3 * s.sd, 1e3 * sigma_t, (s.lo - r0) / sigma, (s.hi - r0) / sigma, s.ks);
+  EXPECT_LT(std::abs(s.mean - r0), 3 * sigma_t / std::sqrt(n));
+  EXPECT_LT(std::abs(s.sd - sigma_t), 3 * sigma_t / std::sqrt(2 * n));
+  EXPECT_GE(s.lo, r0 - k * sigma * (1 + 1e-12));
+  EXPECT_LE(s.hi, r0 + k * sigma * (1 + 1e-12));
+  EXPECT_LT(s.lo, r0 - 1.8 * sigma);
+  EXPECT_GT(s.hi, r0 + 1.8 * sigma);
+  EXPECT_LT(s.ks, 1.95 / std::sqrt(n));
+}
+
+TEST(FactoryFromConfig, ScaledClumpsAndSeedsKeepTheirShape) {
+  Scenario sc = load_scenario_text(kScaled, "scaled.yaml");
+  const Simulation& sim = *sc.sim;
+  for (const char* name : {"pea", "seed"}) {
+    const BodyTemplate& base = named(sim, name);
+    const std::vector<double> f = scale_factors(sim, base, name);
+    ASSERT_EQ(f.size(), std::string(name) == "pea" ? 60u : 40u) << name;
+    // The factors spread as asked (sd 0.1 truncated at 2.5 sd: 0.0955), not all one size.
+    double mean = 0, var = 0;
+    for (double v : f) mean += v / f.size();
+    for (double v : f) var += (v - mean) * (v - mean) / (f.size() - 1);
+    EXPECT_NEAR(mean, 1.0, 3 * 0.0955 / std::sqrt(f.size())) << name;
+    EXPECT_GT(std::sqrt(var), 0.06) << name;
+    EXPECT_LT(std::sqrt(var), 0.13) << name;
+    for (double v : f) EXPECT_LE(std::abs(v - 1), 0.25 * (1 + 1e-12)) << name;
+  }
+  // The scaling law against mass properties computed afresh from the scaled spheres (the grid
+  // integration of the union), for the smallest and the largest pea.
+  const BodyTemplate& pea = named(sim, "pea");
+  const std::vector<double> f = scale_factors(sim, pea, "pea");
+  for (double s : {*std::min_element(f.begin(), f.end()), *std::max_element(f.begin(), f.end())}) {
+    const std::vector<SubSphere> spheres = {{Vec3(0, 0, 0), 3e-3 * s}, {Vec3(2.5e-3 * s, 0.5e-3 * s, 0), 2e-3 * s}};
+    const BodyTemplate fresh = make_body_template(model_from_sphere_table(spheres, "fresh"), 1200, 0);
+    const double m = pea.mass * s * s * s;
+    EXPECT_NEAR(fresh.mass, m, 5e-4 * m) << s;
+    for (int d = 0; d < 3; ++d) {
+      const double i = pea.principal_inertia[d] * std::pow(s, 5);
+      EXPECT_NEAR(fresh.principal_inertia[d], i, 1e-3 * i) << s << " axis " << d;
+    }
+  }
 }
