@@ -13,6 +13,9 @@
 //    seed keep their shape (every length one factor times the template's), their mass grows
 //    by that factor cubed and their moments by its fifth power, and agree with the mass
 //    properties computed afresh from the scaled spheres.
+//  - two factories over one region (seeds, then small spheres) give a mixture, not layers, with
+//    either placement method: each kind's mean height within 5 % of the region's height of its
+//    middle, and each kind found in the bottom and the top fifth.
 //  - no two bounding spheres overlap; no particle touches a wall (a floor at the bottom of
 //    the region and a sheet through its middle); the engine finds no touching contact.
 #include "soydem/config.hpp"
@@ -288,6 +291,46 @@ TEST(FactoryFromConfig, ScaledClumpsAndSeedsKeepTheirShape) {
     for (int d = 0; d < 3; ++d) {
       const double i = pea.principal_inertia[d] * std::pow(s, 5);
       EXPECT_NEAR(fresh.principal_inertia[d], i, 1e-3 * i) << s << " axis " << d;
+    }
+  }
+}
+
+TEST(FactoryFromConfig, FactoriesInOneRegionMix) {
+  for (const char* method : {"random", "lattice"}) {
+    const std::string text = fmt::format(R"(simulation: {{duration: 0.01}}
+presets: [J-17]
+templates:
+  seed: {{material: soybean, model: yan-13, variety: J-17}}
+  chaff: {{material: soybean, sphere: {{radius: 1.5 mm}}}}
+walls:
+  - {{type: box, lo: [0, 0, 0], hi: [0.06, 0.06, 0.12], material: galvanized-steel}}
+factories:
+  - {{template: seed, count: 250, method: {0}, region: {{lo: [0, 0, 0], hi: [0.06, 0.06, 0.12]}}}}
+  - {{template: chaff, count: 400, method: {0}, region: {{lo: [0, 0, 0], hi: [0.06, 0.06, 0.12]}}}}
+)",
+                                         method);
+    Scenario sc = load_scenario_text(text, "mix.yaml");
+    const BodyArrays& b = sc.sim->bodies();
+    ASSERT_EQ(b.size(), 650u) << method;
+    double mean_z[2] = {0, 0};
+    int n[2] = {0, 0}, bottom[2] = {0, 0}, top[2] = {0, 0};
+    for (std::size_t i = 0; i < b.size(); ++i) {
+      const int kind = sc.sim->templates()[b.template_index[i]].spheres.size() == 1 ? 1 : 0;
+      const double z = b.position[i].z();
+      mean_z[kind] += z;
+      ++n[kind];
+      bottom[kind] += z < 0.024;
+      top[kind] += z > 0.096;
+    }
+    ASSERT_EQ(n[0], 250) << method;
+    ASSERT_EQ(n[1], 400) << method;
+    for (int k = 0; k < 2; ++k) {
+      mean_z[k] /= n[k];
+      std::printf("%s, %s: mean height %.1f mm (region middle 60), %d in the bottom fifth, %d in the top\n", method,
+                  k ? "chaff" : "seeds", 1e3 * mean_z[k], bottom[k], top[k]);
+      EXPECT_NEAR(mean_z[k], 0.06, 0.05 * 0.12) << method << " kind " << k;
+      EXPECT_GT(bottom[k], n[k] / 10) << method << " kind " << k;
+      EXPECT_GT(top[k], n[k] / 10) << method << " kind " << k;
     }
   }
 }
