@@ -1380,13 +1380,16 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
     }
     if (failed) throw *failed;
   };
+  // The particles and spheres each step moved, summed: a run whose sinks or factories change
+  // the count (a conveyor that empties into a bin) was rated by the count at its end (0).
+  double particle_steps = 0, sphere_steps = 0;
   auto report_speed = [&](std::int64_t steps) {
     rep.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     rep.simulated_time = sim.time();
     rep.steps = steps;
     rep.steps_per_s = rep.wall_time > 0 ? rep.steps / rep.wall_time : 0;
-    rep.particle_steps_per_s = rep.steps_per_s * static_cast<double>(sim.bodies().size());
-    rep.sphere_steps_per_s = rep.steps_per_s * static_cast<double>(sim.spheres().size());
+    rep.particle_steps_per_s = rep.wall_time > 0 ? particle_steps / rep.wall_time : 0;
+    rep.sphere_steps_per_s = rep.wall_time > 0 ? sphere_steps / rep.wall_time : 0;
     rep.neighbour_rebuilds = std::max<std::int64_t>(0, sim.neighbour_rebuilds() - rebuilds_start);
   };
   // A run that ends with an error: summary.json says how, as far as it can still be written
@@ -1430,6 +1433,8 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
     while (sim.time() + eps < t_end) {
       try {
         sim.step();
+        particle_steps += static_cast<double>(sim.bodies().size());
+        sphere_steps += static_cast<double>(sim.spheres().size());
       } catch (const NonFiniteStateError& e) {
         // Found inside the step (it went non-finite within one, e.g. under an absurd gravity):
         // reported as the checks between steps report it, with the last good state (it was a

@@ -250,3 +250,26 @@ TEST(SinksAndRegions, ANormalRunHasNoWarnings) {
   EXPECT_TRUE(w.is_array());
   EXPECT_EQ(w.size(), 0u) << w.dump();
 }
+
+// The run's particle-steps/s counts the particles each step moved: it was the step rate times
+// the count at the end, so a run whose sinks emptied it reported 0. Here 15 balls stay for all
+// N steps and each removed one counts the steps up to its removal (sinks.csv's time / dt).
+TEST(SinksAndRegions, ParticleStepsCountTheParticlesEachStepMoved) {
+  const fs::path dir = fresh_dir("rates");
+  Scenario sc = load_scenario_text(kDrain, "drain.yaml");
+  const double dt = sc.sim->dt();
+  RunOptions ro;
+  ro.out_dir = dir.string();
+  ro.quiet = true;
+  Runner runner(sc, ro);
+  const RunReport rep = runner.run();
+  const auto rows = csv_rows(dir / "sinks.csv");
+  ASSERT_EQ(rows.size(), 16u);  // header and 15 removals
+  double expected = 15.0 * static_cast<double>(rep.steps);
+  for (std::size_t i = 1; i < rows.size(); ++i) expected += std::round(std::stod(rows[i][0]) / dt);
+  const double measured = rep.particle_steps_per_s / rep.steps_per_s * static_cast<double>(rep.steps);
+  EXPECT_NEAR(measured / expected, 1.0, 1e-9);
+  EXPECT_GT(measured, 15.0 * static_cast<double>(rep.steps));
+  EXPECT_LT(measured, 30.0 * static_cast<double>(rep.steps));
+  EXPECT_NEAR(rep.sphere_steps_per_s, rep.particle_steps_per_s, 1e-9 * rep.particle_steps_per_s);  // one sphere each
+}
