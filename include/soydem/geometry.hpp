@@ -134,6 +134,10 @@ struct WallGroup {
   std::vector<std::shared_ptr<const WallShape>> shapes;
   Motion motion;
   Pose initial_pose;
+  // A conveyor belt's surface speed (m/s, in the group's frame: it turns with the pose): the
+  // surface moves while the geometry stays put, as EDEM's conveyor motion and LIGGGHTS'
+  // surface_vel. At a contact only its part tangent to the surface acts.
+  Vec3 surface_velocity{Vec3::Zero()};
   // Where the prescribed motion puts the group at time t (what the engine sets `pose` to).
   Pose pose_at(double t) const { return motion.stationary() ? initial_pose : motion.pose_at(t, initial_pose); }
 

@@ -1761,6 +1761,8 @@ void Simulation::compute_forces(bool then_kick) {
           while (c1 < n_out && out[c1].body == a && out[c1].group == group) ++c1;
           const WallGroup& w = walls_[group];
           const Twist tw = w.motion.stationary() ? Twist{} : w.motion.twist_at(time_, w.pose);
+          const bool belt = !w.surface_velocity.isZero(0);
+          const Vec3 belt_velocity = belt ? Vec3(w.pose.rotation * w.surface_velocity) : Vec3::Zero();
           const Vec3& xa = bodies_.position[a];
           const Vec3& wa = omega_[a];
           const int pair = templates_[bodies_.template_index[a]].material * nm + w.material;
@@ -1785,6 +1787,7 @@ void Simulation::compute_forces(bool then_kick) {
             }
             sc.arm_a = sc.point - xa;
             sc.dv = bodies_.velocity[a] - tw.velocity_at(sc.point);
+            if (belt) sc.dv -= belt_velocity - belt_velocity.dot(sc.normal) * sc.normal;
             sc.r_eff = r;
             sc.m_eff = bodies_.mass[a];
             st.point = sc.point;

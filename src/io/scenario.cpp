@@ -441,9 +441,21 @@ std::string read_input_file(const ConfigNode& key, const std::string& path, Scen
   return bytes;
 }
 
+// A flat wall's belt speed must lie in its surface: a part along the normal would do nothing
+// (only the tangential part acts), so it is a mistake in the input (a belt on the floor given
+// [0, 0, 1]).
+void check_belt_in_plane(const ConfigNode& w, const Vec3& belt, const Vec3& normal) {
+  const double along = belt.dot(normal.normalized());
+  if (std::abs(along) > 1e-9 * belt.norm())
+    w.at("surface_velocity")
+        .fail(fmt::format("a belt's surface moves in the wall's surface, but {:.6g} m/s of this one is along the "
+                          "wall's normal: give only the part along the surface",
+                          along));
+}
+
 void build_wall_shapes(const ConfigNode& w, WallGroup& g, Scenario& sc) {
   const std::string type = w.string("type");
-  const std::set<std::string> common{"name", "type", "material", "pose", "motion"};
+  const std::set<std::string> common{"name", "type", "material", "pose", "motion", "surface_velocity"};
   auto keys = [&](std::initializer_list<const char*> extra) {
     std::set<std::string> k = common;
     for (const char* e : extra) k.insert(e);
@@ -453,6 +465,7 @@ void build_wall_shapes(const ConfigNode& w, WallGroup& g, Scenario& sc) {
     keys({"point", "normal"});
     const Vec3 n = w.vec3("normal");
     if (!(n.norm() > 0)) w.at("normal").fail("the normal must not be zero");
+    check_belt_in_plane(w, g.surface_velocity, n);
     g.shapes.push_back(std::make_shared<PlaneShape>(w.vec3("point", Vec3::Zero()), n));
   } else if (type == "box") {
     keys({"lo", "hi", "faces"});
@@ -475,6 +488,7 @@ void build_wall_shapes(const ConfigNode& w, WallGroup& g, Scenario& sc) {
     if (!(hu > 0 && hv > 0)) w.fail("half_u and half_v must be greater than zero");
     g.shapes.push_back(std::make_shared<RectangleShape>(w.vec3("center"), w.vec3("u"), w.vec3("v"), hu, hv,
                                                         w.boolean("two_sided", true)));
+    check_belt_in_plane(w, g.surface_velocity, w.vec3("u").cross(w.vec3("v")));
   } else if (type == "stl") {
     keys({"file", "unit", "scale", "rotate_axis", "rotate_deg", "euler_deg", "translate"});
     StlReadOptions o;
@@ -930,6 +944,7 @@ Scenario load_scenario(const std::string& text, const std::string& name,
       g.initial_pose = read_optional_pose(node);
       if (node.has("motion")) g.motion = read_motion(node.at("motion"));
       else node.record("motion", "stationary");
+      g.surface_velocity = node.vec3("surface_velocity", Vec3::Zero());
       try {
         build_wall_shapes(node, g, sc);
       } catch (const Error& e) {

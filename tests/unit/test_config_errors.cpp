@@ -330,6 +330,14 @@ std::vector<BrokenCase> cases() {
       {"factory_start_after_end",
        b + "factories:\n  - {template: ball, count: 3, rate: 5, start: 0.5, region: {lo: [0, 0, 0.1], hi: [1, 1, 1]}}\n",
        "'factories.0.start': the factory's first particle would come at 0.5 s, not before the end of the run", 15},
+      // A flat wall's belt speed with a part along its normal: only the tangential part would act.
+      {"belt_through_its_plane",
+       replace(b, "normal: [0, 0, 1], material: glass}", "normal: [0, 0, 1], material: glass, surface_velocity: [0.1, 0, 0.2]}"),
+       "'walls.0.surface_velocity': a belt's surface moves in the wall's surface, but 0.2 m/s of this one is along "
+       "the wall's normal", 11},
+      {"belt_not_a_vector",
+       replace(b, "normal: [0, 0, 1], material: glass}", "normal: [0, 0, 1], material: glass, surface_velocity: 0.3}"),
+       "'walls.0.surface_velocity'", 11},
       // Size distributions: a sphere template has no dimensions to sample (only a scale), and the
       // sampler's own limits are named at their keys (they named neither file nor key).
       {"size_by_dimensions_without_model",
