@@ -111,6 +111,7 @@ struct OutputSpec {
   std::string directory = "out";
   double trajectory_interval = 0;   // 0: none
   double contact_interval = 0;      // 0: none
+  double walls_interval = 0;        // walls.csv (each wall group's force, torque, position); 0: none
   double vtk_interval = 0;          // 0: none
   std::vector<double> snapshot_times;
   double checkpoint_interval = 0;   // 0: none (RunOptions::checkpoint_every overrides)

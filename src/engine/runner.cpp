@@ -7,6 +7,7 @@
 #include "soydem/io/file_input.hpp"
 #include "soydem/io/file_output.hpp"
 #include "soydem/io/render.hpp"
+#include "soydem/io/text.hpp"
 #include "soydem/io/vtk.hpp"
 
 #include <fcntl.h>
@@ -129,7 +130,9 @@ std::string input_files_bytes(const std::vector<InputFile>& files) {
   }
   return o.buf;
 }
-constexpr std::uint32_t kRunnerStateVersion = 2;
+// 3: walls.csv's schedule and position appended (a checkpoint of an older soydem is refused before
+// this is read: its config lacks the keys added since, so its hash differs).
+constexpr std::uint32_t kRunnerStateVersion = 3;
 
 // ---------------------------------------------------------------------------------------
 // A CSV time series that can be continued after a resume: rows go to "<path>.partial",
@@ -271,6 +274,9 @@ const std::vector<std::string> kTrajectoryHeader{"time", "id", "x", "y", "z", "v
 const std::vector<std::string> kContactHeader{"time", "kind", "id_a", "id_b_or_wall", "sphere_a", "sphere_b_or_feature",
                                               "overlap", "fx", "fy", "fz", "px", "py", "pz"};
 const std::vector<std::string> kSinkHeader{"time", "sink", "id", "x", "y", "z", "vx", "vy", "vz"};
+// walls.csv: the force and torque the particles exert on each wall group (the torque about the
+// group's own origin, world axes) and where that origin is.
+const std::vector<std::string> kWallsHeader{"time", "wall", "fx", "fy", "fz", "tx", "ty", "tz", "x", "y", "z"};
 
 // regions.csv: time, particles present, the count in each region, the particles each sink
 // has removed so far.
@@ -446,7 +452,7 @@ CheckpointFile read_checkpoint(const std::string& path_in) {
 }
 
 struct Runner::Impl {
-  std::unique_ptr<SeriesCsv> trajectories, contacts, regions, sinks;
+  std::unique_ptr<SeriesCsv> trajectories, contacts, regions, sinks, walls;
   std::vector<std::uint64_t> sink_counts;  // per sink, removed so far
   double next_region = 0;                  // next regions.csv row (interval schedule)
   std::size_t next_region_time = 0;        // or the index into outputs.region_times
@@ -459,7 +465,7 @@ struct Runner::Impl {
   // deck is megabytes a frame).
   std::string walls_frame;
   std::vector<Pose> walls_frame_poses;
-  double next_traj = 0, next_contact = 0, next_vtk = 0, next_checkpoint = 0;
+  double next_traj = 0, next_contact = 0, next_vtk = 0, next_checkpoint = 0, next_walls = 0;
   std::size_t next_snapshot = 0;
   double checkpoint_every = 0;
   bool allow_overlap = false;
@@ -469,8 +475,8 @@ struct Runner::Impl {
   std::string input_files;  // the scenario's input files with their hashes, as checkpoints store them
   // Set by resume(): CSV positions to continue from.
   bool resumed = false;
-  std::optional<std::uint64_t> traj_bytes, contact_bytes, region_bytes, sink_bytes;
-  std::uint64_t traj_rows = 0, contact_rows = 0, region_rows = 0, sink_rows = 0;
+  std::optional<std::uint64_t> traj_bytes, contact_bytes, region_bytes, sink_bytes, walls_bytes;
+  std::uint64_t traj_rows = 0, contact_rows = 0, region_rows = 0, sink_rows = 0, walls_rows = 0;
   // The state at the last passed blow-up check; last_good_state.ckpt is assembled from it
   // (config, checksum) only on a blow-up. The buffers are reused from check to check: a
   // fresh copy every 100 steps cost about a quarter of a dense run (allocation, page
@@ -679,6 +685,7 @@ void Runner::stop_on_blowup(const std::string& message) {
   if (impl_->contacts) impl_->contacts->finish();
   if (impl_->regions) impl_->regions->finish();
   if (impl_->sinks) impl_->sinks->finish();
+  if (impl_->walls) impl_->walls->finish();
   impl_->blowup_step = sim.step_count();  // before the state is set back to the last good one
   impl_->blowup_time = sim.time();
   if (impl_->last_good_step >= 0) {
@@ -1067,6 +1074,10 @@ void Runner::runner_state(std::string& out) const {
       o.put_str(e.name);
     }
   o.put(sc_.seed);
+  o.put(impl_->next_walls);
+  o.put(static_cast<std::uint8_t>(impl_->walls != nullptr));
+  o.put(impl_->walls ? impl_->walls->bytes() : std::uint64_t{0});
+  o.put(impl_->walls ? impl_->walls->rows() : std::uint64_t{0});
   out = std::move(o.buf);
 }
 
@@ -1095,6 +1106,7 @@ std::string Runner::write_checkpoint(const std::string& path_in) const {
   // The CSV files must hold every row the checkpoint counts.
   if (impl_->trajectories) impl_->trajectories->flush();
   if (impl_->contacts) impl_->contacts->flush();
+  if (impl_->walls) impl_->walls->flush();
   std::string runner;
   runner_state(runner);
   io::write_file_atomically(path, checkpoint_bytes(sc_.sim->save_state(), runner));
@@ -1103,11 +1115,39 @@ std::string Runner::write_checkpoint(const std::string& path_in) const {
 
 void Runner::resume(const std::string& checkpoint_path_in) {
   const CheckpointFile f = read_checkpoint(checkpoint_path_in);
-  if (config_hash(impl_->config_text) != f.config_hash)
+  if (config_hash(impl_->config_text) != f.config_hash) {
+    // Another version of soydem reads the same config into other text (keys added since, with
+    // their defaults): the checkpoint is then refused for that, not as "a different config" (it
+    // told a user who had resumed with the stored config alone to do just that).
+    std::string reread;
+    try {
+      reread = resolved_yaml(load_scenario_text(f.config_text, f.path + " (stored config)").resolved);
+    } catch (const Error& e) {
+      reread = std::string("(this version cannot read it: ") + e.what() + ")";
+    }
+    if (reread != f.config_text) {
+      std::istringstream a(f.config_text), b(reread);
+      std::string la, lb;
+      int line = 0;
+      while (true) {
+        ++line;
+        const bool more_a = static_cast<bool>(std::getline(a, la)), more_b = static_cast<bool>(std::getline(b, lb));
+        if (!more_a && !more_b) break;
+        if (!more_a) la = "(its end)";
+        if (!more_b) lb = "(its end)";
+        if (la != lb) break;
+      }
+      throw Error(fmt::format(
+          "checkpoint '{}' was written by another version of soydem, which read the config differently (line {} of "
+          "the stored config is '{}', this version reads '{}'); a checkpoint continues only with the version that "
+          "wrote it: start the run anew, or resume it with that version",
+          f.path, line, shown(la), shown(lb)));
+    }
     throw Error(fmt::format(
         "checkpoint '{}' was written for a different config (its config hash differs from that of '{}'); "
         "resume it with 'soydem run --resume' alone (the config is stored in the checkpoint) or start a new run",
         f.path, sc_.source));
+  }
   // A wall mesh or sphere table changed since the checkpoint: the stored state belongs to the old
   // one (triangles, masses), and continuing would not be the same run.
   for (const InputFile& stored : f.input_files)
@@ -1185,6 +1225,11 @@ void Runner::resume(const std::string& checkpoint_path_in) {
   }
   const auto seed = r.get<std::uint64_t>();
   if (seed != sc_.seed) throw Error(r.what + ": the random seed differs");
+  impl_->next_walls = r.get<double>();
+  const bool walls_active = r.get<std::uint8_t>() != 0;
+  const auto walls_bytes = r.get<std::uint64_t>();
+  impl_->walls_rows = r.get<std::uint64_t>();
+  impl_->walls_bytes = walls_active ? std::optional<std::uint64_t>(walls_bytes) : std::nullopt;
   if (r.pos != r.b.size()) throw Error(r.what + ": extra bytes");
   impl_->resumed = true;
 }
@@ -1213,6 +1258,9 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
   if (!sc_.sinks.empty() && !impl_->sinks)
     impl_->sinks = std::make_unique<SeriesCsv>(dir / "sinks.csv", kSinkHeader,
                                                resumed ? impl_->sink_bytes : std::nullopt, impl_->sink_rows);
+  if (o.walls_interval > 0 && !impl_->walls)
+    impl_->walls = std::make_unique<SeriesCsv>(dir / "walls.csv", kWallsHeader,
+                                               resumed ? impl_->walls_bytes : std::nullopt, impl_->walls_rows);
   StopSignals signals(opt_.handle_signals);
   const bool tty = isatty(fileno(stderr));
   const auto t0 = std::chrono::steady_clock::now();
@@ -1325,10 +1373,17 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
     }
     const bool traj = impl_->trajectories && t + eps >= impl_->next_traj;
     const bool cont = impl_->contacts && t + eps >= impl_->next_contact;
+    const bool walls = impl_->walls && t + eps >= impl_->next_walls;
     const bool vtk = o.vtk_interval > 0 && t + eps >= impl_->next_vtk;
     const bool snap = impl_->next_snapshot < o.snapshot_times.size() && t + eps >= o.snapshot_times[impl_->next_snapshot];
-    if (!(traj || cont || vtk || snap)) return;
+    if (!(traj || cont || walls || vtk || snap)) return;
     require_sane();  // never write a blown-up state
+    if (walls) {
+      for (const WallGroup& g : sim.wall_groups())
+        impl_->walls->row({t, g.name, g.force.x(), g.force.y(), g.force.z(), g.torque.x(), g.torque.y(), g.torque.z(),
+                           g.pose.translation.x(), g.pose.translation.y(), g.pose.translation.z()});
+      impl_->next_walls += o.walls_interval;
+    }
     if (traj) {
       const BodyArrays& b = sim.bodies();
       for (std::size_t i = 0; i < b.size(); ++i) {
@@ -1370,7 +1425,7 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
   // thrown after all are closed.
   auto close_csv_files = [&] {
     std::optional<Error> failed;
-    for (auto* csv : {&impl_->trajectories, &impl_->contacts, &impl_->regions, &impl_->sinks}) {
+    for (auto* csv : {&impl_->trajectories, &impl_->contacts, &impl_->regions, &impl_->sinks, &impl_->walls}) {
       try {
         if (*csv) (*csv)->finish();
       } catch (const Error& e) {
@@ -1410,7 +1465,7 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
   try {
     if (!resumed) {
       if (sim.step_count() == 0) check_initial_overlaps();
-      impl_->next_traj = impl_->next_contact = impl_->next_vtk = sim.time();
+      impl_->next_traj = impl_->next_contact = impl_->next_vtk = impl_->next_walls = sim.time();
       impl_->next_checkpoint = sim.time() + ck_every;
       impl_->next_region = sim.time();
       impl_->next_region_time = 0;

@@ -1072,13 +1072,16 @@ Scenario load_scenario(const std::string& text, const std::string& name,
   // --- outputs ---
   {
     const ConfigNode o = top.section("outputs");
-    o.check_keys({"directory", "trajectories", "contacts", "vtk", "snapshots", "checkpoint", "snapshot_view",
-                  "snapshot_frame", "color_by", "regions"});
+    o.check_keys({"directory", "trajectories", "contacts", "walls", "vtk", "snapshots", "checkpoint",
+                  "snapshot_view", "snapshot_frame", "color_by", "regions"});
     OutputSpec& out = sc.outputs;
     out.directory = o.string("directory", out.directory);
     if (out.directory.empty()) o.at("directory").fail("the output folder name is empty");
     out.trajectory_interval = interval(o, "trajectories");
     out.contact_interval = interval(o, "contacts");
+    out.walls_interval = interval(o, "walls");
+    if (out.walls_interval > 0 && sim.wall_groups().empty())
+      o.at("walls").fail("there are no walls to report (add a 'walls:' section)");
     out.vtk_interval = interval(o, "vtk");
     out.checkpoint_interval = interval(o, "checkpoint");
     out.snapshot_times = times(o, "snapshots", sc.duration);

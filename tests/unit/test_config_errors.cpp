@@ -330,6 +330,10 @@ std::vector<BrokenCase> cases() {
       {"factory_start_after_end",
        b + "factories:\n  - {template: ball, count: 3, rate: 5, start: 0.5, region: {lo: [0, 0, 0.1], hi: [1, 1, 1]}}\n",
        "'factories.0.start': the factory's first particle would come at 0.5 s, not before the end of the run", 15},
+      {"walls_output_without_walls",
+       replace(b, "walls:\n  - {name: floor, type: plane, point: [0, 0, 0], normal: [0, 0, 1], material: glass}\n", "") +
+           "outputs: {walls: 0.01}\n",
+       "'outputs.walls': there are no walls to report", 12},
       // A flat wall's belt speed with a part along its normal: only the tangential part would act.
       {"belt_through_its_plane",
        replace(b, "normal: [0, 0, 1], material: glass}", "normal: [0, 0, 1], material: glass, surface_velocity: [0.1, 0, 0.2]}"),

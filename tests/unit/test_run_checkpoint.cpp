@@ -503,6 +503,38 @@ TEST_F(CheckpointDamage, DifferentConfigIsRefused) {
   EXPECT_NE(msg.find((dir_ / "checkpoint.bin").string()), std::string::npos) << msg;
 }
 
+// A checkpoint of another soydem version: its stored config lacks a key this version adds with its
+// default (here a wall's surface_velocity, as before conveyor belts), so the same config hashes
+// differently. It was refused as "a different config", telling a user who had resumed with the
+// stored config alone to do so; now it says which version problem it is, and the first line
+// that differs. Written here by a Runner whose resolved config has the key taken out.
+TEST(RunCheckpoint, OneFromAnotherVersionIsRefusedAsSuch) {
+  const fs::path dir = runtest::temp_dir("ck_version");
+  Scenario old_version = load_scenario_text(runtest::pile_scenario(0.01), "pile.yaml");
+  old_version.resolved["walls"][0].erase("surface_velocity");
+  RunOptions o;
+  o.out_dir = dir.string();
+  o.quiet = true;
+  Runner writer(old_version, o);
+  old_version.sim->prepare();
+  writer.write_checkpoint();
+  for (bool stored_alone : {true, false}) {
+    const CheckpointFile f = read_checkpoint(dir.string());
+    Scenario now = stored_alone ? load_scenario_text(f.config_text, f.path + " (stored config)")
+                                : load_scenario_text(runtest::pile_scenario(0.01), "pile.yaml");
+    Runner r(now, o);
+    try {
+      r.resume(dir.string());
+      ADD_FAILURE() << "resumed a checkpoint of another version";
+    } catch (const Error& e) {
+      const std::string msg = e.what();
+      EXPECT_NE(msg.find("was written by another version of soydem"), std::string::npos) << msg;
+      EXPECT_NE(msg.find("this version reads '    \"surface_velocity\": [0, 0, 0]'"), std::string::npos) << msg;
+      EXPECT_EQ(msg.find("different config"), std::string::npos) << msg;
+    }
+  }
+}
+
 TEST_F(CheckpointDamage, MissingCheckpointIsNamed) {
   fs::remove(dir_ / "checkpoint.bin");
   Scenario sc = load_scenario_text(runtest::pile_scenario(0.01), "pile.yaml");

@@ -160,7 +160,7 @@ TEST(RunCli, InterruptThenResumeGivesTheUninterruptedResult) {
   runtest::CommandResult straight;
   double straight_s = 0;
   for (int attempt = 0; attempt < 5; ++attempt) {
-    runtest::write_text(dir / "pile.yaml", runtest::pile_scenario(duration, "  trajectories: 0.02\n  vtk: 0.1\n"));
+    runtest::write_text(dir / "pile.yaml", runtest::pile_scenario(duration, "  trajectories: 0.02\n  walls: 0.01\n  vtk: 0.1\n"));
     fs::remove_all(dir / "straight");
     const auto t0 = std::chrono::steady_clock::now();
     straight = runtest::run_command(fmt::format("'{}' run '{}' --out '{}' --quiet", kBin, cfg, (dir / "straight").string()),
@@ -199,6 +199,9 @@ TEST(RunCli, InterruptThenResumeGivesTheUninterruptedResult) {
   ASSERT_GT(a.size(), 10000u);
   EXPECT_TRUE(a == b) << "trajectories differ: " << a.size() << " vs " << b.size() << " bytes";
   EXPECT_EQ(runtest::read_text(dir / "straight/series.pvd"), runtest::read_text(dir / "resumed/series.pvd"));
+  const std::string walls_a = runtest::read_text(dir / "straight/walls.csv");
+  EXPECT_GT(walls_a.size(), 1000u);
+  EXPECT_TRUE(walls_a == runtest::read_text(dir / "resumed/walls.csv")) << "walls.csv differs";
 
   // A checkpoint for another config is refused, naming the file.
   runtest::write_text(dir / "other.yaml", runtest::pile_scenario(duration / 2));

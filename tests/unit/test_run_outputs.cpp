@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -194,4 +196,59 @@ outputs: {vtk: 0.01}
   EXPECT_EQ(later[1], later[0]);
   EXPECT_EQ(later[2], later[0]);
   EXPECT_EQ(std::set<std::string>(later.begin(), later.end()).size(), 4u);
+}
+
+// walls.csv: one row per wall group at each output time, in the groups' order, with the force the
+// particles exert on it (about its own origin for the torque) and where its origin is. A sphere
+// rests on a plate that lifts at 0.05 m/s from 0.02 s; once the sphere rides along, the plate
+// carries its weight (fz = -m g, nothing sideways) and its origin follows the motion's closed
+// form; a wall the sphere never touches has no force.
+TEST(RunOutputs, WallsCsvHasEachGroupsForceAndPosition) {
+  const fs::path d = fresh_dir("soydem_run_walls_csv");
+  run_scenario(d, "lift", R"(simulation: {duration: 0.2, gravity: [0, 0, -9.81]}
+contact: {law: hertz, rolling: none}
+materials:
+  grain: {density: 1000, youngs_modulus: 1.0e8, poisson_ratio: 0.3}
+  steel: {density: 7850, youngs_modulus: 2.0e11, poisson_ratio: 0.3}
+interactions:
+  - {materials: [grain, grain], restitution: 0.5, friction: 0.3}
+  - {materials: [grain, steel], restitution: 0.5, friction: 0.3}
+templates:
+  ball: {material: grain, sphere: {radius: 5 mm}}
+walls:
+  - {name: lift, type: rectangle, center: [0, 0, 0], u: [1, 0, 0], v: [0, 1, 0], half_u: 20 mm, half_v: 20 mm,
+     material: steel, motion: {start: 0.02, velocity: [0, 0, 0.05], distance: 20 mm}}
+  - {name: side, type: plane, point: [0.1, 0, 0], normal: [-1, 0, 0], material: steel}
+particles:
+  - {template: ball, position: [0, 0, 0.005]}
+outputs: {walls: 0.01}
+)");
+  std::ifstream in(d / "lift" / "walls.csv");
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "time,wall,fx,fy,fz,tx,ty,tz,x,y,z");
+  const double m = 1000 * 4.0 / 3.0 * 3.141592653589793 * 1.25e-7, g = 9.81;
+  int rows = 0, checked = 0;
+  while (std::getline(in, line)) {
+    std::vector<std::string> c;
+    std::stringstream ss(line);
+    for (std::string cell; std::getline(ss, cell, ',');) c.push_back(cell);
+    ASSERT_EQ(c.size(), 11u) << line;
+    EXPECT_EQ(c[1], rows % 2 == 0 ? "lift" : "side") << line;
+    const double t = std::stod(c[0]);
+    EXPECT_NEAR(t, 0.01 * (rows / 2), 1e-5) << line;
+    if (c[1] == "side")
+      for (int k = 2; k < 8; ++k) EXPECT_EQ(std::stod(c[k]), 0.0) << line;
+    if (c[1] == "lift") {
+      EXPECT_NEAR(std::stod(c[10]), 0.05 * std::clamp(t - 0.02, 0.0, 0.4), 1e-12) << line;  // stops after 20 mm
+      if (t > 0.05) {
+        EXPECT_NEAR(std::stod(c[4]) / (-m * g), 1.0, 1e-3) << line;
+        EXPECT_LT(std::abs(std::stod(c[2])) + std::abs(std::stod(c[3])), 1e-9) << line;
+        ++checked;
+      }
+    }
+    ++rows;
+  }
+  EXPECT_EQ(rows, 2 * 21);
+  EXPECT_GT(checked, 10);
 }
