@@ -335,8 +335,8 @@ void write_spheres_vtu(const std::string& path, const std::vector<Vec3>& centers
   for (auto& v : views_of(point_fields)) pd.push_back(v);
   VtuWriter(path, options)
       .write(n, n, {"", 3, VtkType::Float64, coords.data(), coords.size()}, pd, "radius", "", {},
-             {"connectivity", 1, VtkType::Int64, connectivity.data(), n},
-             {"offsets", 1, VtkType::Int64, offsets.data(), n},
+             {"connectivity", 1, VtkType::Int32, connectivity.data(), n},
+             {"offsets", 1, VtkType::Int32, offsets.data(), n},
              {"types", 1, VtkType::UInt8, types.data(), n});
 }
 
@@ -381,8 +381,8 @@ void write_ellipsoids_vtu(const std::string& path, const std::vector<Vec3>& cent
   for (auto& v : views_of(point_fields)) pd.push_back(v);
   VtuWriter(path, options)
       .write(n, n, {"", 3, VtkType::Float64, coords.data(), coords.size()}, pd, "radius", "shape",
-             {}, {"connectivity", 1, VtkType::Int64, connectivity.data(), n},
-             {"offsets", 1, VtkType::Int64, offsets.data(), n},
+             {}, {"connectivity", 1, VtkType::Int32, connectivity.data(), n},
+             {"offsets", 1, VtkType::Int32, offsets.data(), n},
              {"types", 1, VtkType::UInt8, types.data(), n});
 }
 
@@ -403,12 +403,14 @@ void write_surface_vtu(const std::string& path, const SurfaceMesh& mesh,
     }
     offsets[t] = static_cast<double>(3 * (t + 1));
   }
+  // Walls in single precision (0.03 µm at half a metre, far below what a picture shows) and 32-bit
+  // indices: a perforated deck was 3.3 MB a frame, written again at every frame it moves.
   const std::vector<double> coords = flatten(mesh.vertices);
   VtuWriter(path, options)
-      .write(nv, nt, {"", 3, VtkType::Float64, coords.data(), coords.size()},
+      .write(nv, nt, {"", 3, VtkType::Float32, coords.data(), coords.size()},
              views_of(point_fields), "", "", views_of(cell_fields),
-             {"connectivity", 1, VtkType::Int64, connectivity.data(), connectivity.size()},
-             {"offsets", 1, VtkType::Int64, offsets.data(), nt},
+             {"connectivity", 1, VtkType::Int32, connectivity.data(), connectivity.size()},
+             {"offsets", 1, VtkType::Int32, offsets.data(), nt},
              {"types", 1, VtkType::UInt8, types.data(), nt});
 }
 

@@ -116,9 +116,11 @@ TEST_F(VtkTest, EmptySphereSetIsAValidFile) {
   EXPECT_TRUE(j["points"].empty());
 }
 
+// Walls are written in single precision (points Float32, indices Int32: a perforated deck's
+// frame halved), so a coordinate comes back as the nearest float: 0.1 within 1.5e-9.
 TEST_F(VtkTest, SurfaceWithCellAndPointFields) {
   SurfaceMesh m;
-  m.vertices = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0.5}};
+  m.vertices = {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0.1, 1, 0.5}};
   m.triangles = {{0, 1, 2}, {0, 2, 3}};
   for (auto enc : {VtkEncoding::Base64Inline, VtkEncoding::RawAppended}) {
     const fs::path f = dir / "wall.vtu";
@@ -133,6 +135,9 @@ TEST_F(VtkTest, SurfaceWithCellAndPointFields) {
     EXPECT_EQ(j["cells"]["offsets"].get<std::vector<int>>(), (std::vector<int>{3, 6}));
     EXPECT_EQ(j["cells"]["types"].get<std::vector<int>>(), (std::vector<int>{5, 5}));
     EXPECT_EQ(j["points"][11], 0.5);
+    EXPECT_EQ(j["points_type"], "Float32");
+    EXPECT_EQ(j["points"][9].get<double>(), static_cast<double>(0.1f));
+    EXPECT_NEAR(j["points"][9].get<double>(), 0.1, 1.5e-9);
     EXPECT_EQ(j["cell_data"]["wall"]["values"].get<std::vector<int>>(), (std::vector<int>{3, 7}));
     EXPECT_EQ(values_of(j["cell_data"]["force"]), (std::vector<double>{0.5, 0, -1, 1e-3, 2e-3, 3e-3}));
     EXPECT_EQ(values_of(j["point_data"]["height"]), (std::vector<double>{0, 0, 0, 0.5}));
