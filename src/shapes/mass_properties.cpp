@@ -177,8 +177,14 @@ void principal_frame(const Mat3& inertia, Vec3& moments, Mat3& axes) {
   if (axes.determinant() < 0) axes.col(2) = -axes.col(2);
 }
 
-MassProperties union_mass_properties(const std::vector<SubSphere>& spheres,
-                                     const MassOptions& opt) {
+namespace {
+
+// The grid's "did not converge": union_mass_properties tries again in another frame.
+struct NotConverged : Error {
+  using Error::Error;
+};
+
+MassProperties grid_union(const std::vector<SubSphere>& spheres, const MassOptions& opt) {
   if (spheres.empty()) throw Error("mass properties: no spheres");
   for (const auto& s : spheres) {
     if (!(s.radius > 0) || !s.center.allFinite() || !std::isfinite(s.radius))
@@ -233,9 +239,9 @@ MassProperties union_mass_properties(const std::vector<SubSphere>& spheres,
   while (true) {
     const int next_cells = cells * 2;
     if (next_cells > max_cells) {
-      throw Error(fmt::format("mass properties did not converge to {:.2g} by {} cells ({}): spheres too small "
-                              "against the size of the body for the grid",
-                              opt.rel_tolerance, cells, sizes()));
+      throw NotConverged(fmt::format("mass properties did not converge to {:.2g} by {} cells ({}): spheres too "
+                                     "small against the size of the body for the grid",
+                                     opt.rel_tolerance, cells, sizes()));
     }
     MassProperties cur = from_moments(integrate_grid(spheres, origin, half, next_cells), origin);
     cur.cells = next_cells;
@@ -244,6 +250,41 @@ MassProperties union_mass_properties(const std::vector<SubSphere>& spheres,
     cells = next_cells;
     if (cur.estimated_rel_error <= opt.rel_tolerance) return cur;
     prev = cur;
+  }
+}
+
+}  // namespace
+
+MassProperties union_mass_properties(const std::vector<SubSphere>& spheres, const MassOptions& opt) {
+  try {
+    return grid_union(spheres, opt);
+  } catch (const NotConverged& first) {
+    // A long body laid along no axis (a straw diagonal in x-y) fills a small part of its box, and
+    // the grid's limit follows the box: the spheres are integrated again turned into the frame of
+    // their centres' principal axes (where the box is the body's own), and the result turned back.
+    // Only then: a body that converged in its own frame keeps its bits.
+    Vec3 mean = Vec3::Zero();
+    for (const auto& sp : spheres) mean += sp.center / static_cast<double>(spheres.size());
+    Mat3 spread = Mat3::Zero();
+    for (const auto& sp : spheres) spread += (sp.center - mean) * (sp.center - mean).transpose();
+    const Mat3 axes = Eigen::SelfAdjointEigenSolver<Mat3>(spread).eigenvectors();
+    if (!axes.allFinite() || (axes.cwiseAbs() - Mat3::Identity()).cwiseAbs().maxCoeff() < 1e-9 ||
+        axes.cwiseAbs().colwise().maxCoeff().minCoeff() > 1 - 1e-9)
+      throw;  // already along the axes (or a permutation of them): nothing to gain
+    std::vector<SubSphere> turned(spheres.size());
+    for (std::size_t i = 0; i < spheres.size(); ++i)
+      turned[i] = {axes.transpose() * (spheres[i].center - mean), spheres[i].radius};
+    MassProperties p;
+    try {
+      p = grid_union(turned, opt);
+    } catch (const NotConverged&) {
+      throw first;
+    }
+    p.centroid = axes * p.centroid + mean;
+    p.inertia = axes * p.inertia * axes.transpose();
+    p.inertia = 0.5 * (p.inertia + p.inertia.transpose()).eval();
+    principal_frame(p.inertia, p.principal_moments, p.principal_axes);
+    return p;
   }
 }
 

@@ -124,6 +124,35 @@ TEST(ShapesMass, ALongChainOfSmallSpheresConverges) {
   EXPECT_LE(p.estimated_rel_error, 2e-4);
 }
 
+// The same chain laid diagonally in x-y: its box is square, and the grid's limit, which follows
+// the box's aspect, stopped it with "did not converge by 6144 cells". It is integrated again
+// turned into its centres' principal frame: the volume and moments of the chain along x, the
+// long axis along (1, 1, 0) / sqrt 2, the centroid at the chain's middle.
+TEST(ShapesMass, ALongChainLaidDiagonallyConvergesAsAlongAnAxis) {
+  const double r = 1e-3;
+  const int n = 255;
+  std::vector<SubSphere> along_x, diagonal;
+  const Vec3 dir = Vec3(1, 1, 0).normalized();
+  for (int i = 0; i < n; ++i) {
+    along_x.push_back({Vec3(i * r, 0, 0), r});
+    diagonal.push_back({i * r * dir + Vec3(0.01, -0.02, 0.003), r});
+  }
+  const MassProperties a = union_mass_properties(along_x), d = union_mass_properties(diagonal);
+  const double volume = n * sphere_volume(r) - (n - 1) * lens_volume(r, r, r);
+  EXPECT_NEAR(d.volume / volume, 1, 2e-4);
+  EXPECT_NEAR(d.volume / a.volume, 1, 2e-4);  // two grids, each converged to 2e-4
+  EXPECT_LT((d.centroid - (0.5 * (n - 1) * r * dir + Vec3(0.01, -0.02, 0.003))).norm(), 1e-9);
+  // The smallest moment is about the chain's axis; the moments those of the chain along x.
+  int k = 0;
+  d.principal_moments.minCoeff(&k);
+  EXPECT_GT(std::abs(d.principal_axes.col(k).dot(dir)), 1 - 1e-9);
+  Vec3 ma = a.principal_moments, md = d.principal_moments;
+  std::sort(ma.data(), ma.data() + 3);
+  std::sort(md.data(), md.data() + 3);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(md[i] / ma[i], 1, 2e-4) << i;
+  EXPECT_LE(d.estimated_rel_error, 2e-4);
+}
+
 TEST(ShapesMass, UnionConvergesAndAgreesWithMonteCarlo) {
   for (const char* name : {"yan-13", "lv-9", "xu-13", "4b"}) {
     const auto m = build_model(name, find_variety("J-17").size);
