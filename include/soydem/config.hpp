@@ -113,6 +113,7 @@ struct OutputSpec {
   double contact_interval = 0;      // 0: none
   double walls_interval = 0;        // walls.csv (each wall group's force, torque, position); 0: none
   double vtk_interval = 0;          // 0: none
+  bool vtk_contacts = false;        // each VTK frame also has contacts_NNNNN.vtu (the force network)
   std::vector<double> snapshot_times;
   double checkpoint_interval = 0;   // 0: none (RunOptions::checkpoint_every overrides)
   std::string snapshot_view = "front";  // front | side | top

@@ -19,6 +19,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -642,6 +643,40 @@ void write_particles_vtu(const Simulation& sim, const std::string& path) {
                         vo);
 }
 
+// The contact network (force chains): each touching contact a line, between the two sub-spheres'
+// centres, or from the sub-sphere's centre to the contact point on a wall, with the force on the
+// particle (the first body), its normal part (positive when pressing) and the overlap.
+void write_contacts_vtu(const Simulation& sim, const std::string& path) {
+  const SphereArrays& s = sim.spheres();
+  std::vector<Vec3> points;
+  std::vector<std::array<int, 2>> segments;
+  std::vector<Vec3> force;
+  std::vector<double> normal_force, overlap;
+  std::vector<int> kind;
+  auto add = [&](const Vec3& from, const Vec3& to, const Vec3& f, double delta, int k) {
+    const int i = static_cast<int>(points.size());
+    points.push_back(from);
+    points.push_back(to);
+    segments.push_back({i, i + 1});
+    const Vec3 d = to - from;
+    const double len = d.norm();
+    force.push_back(f);
+    normal_force.push_back(len > 0 ? -f.dot(d) / len : 0.0);
+    overlap.push_back(delta);
+    kind.push_back(k);
+  };
+  for (const auto& c : sim.particle_contacts())
+    add(s.position[c.sphere_a], s.position[c.sphere_b], c.force, c.overlap, 0);
+  for (const auto& c : sim.wall_contacts())
+    if (c.overlap > 0) add(s.position[c.sphere], c.point, c.force, c.overlap, 1);
+  io::VtkOptions vo;
+  vo.time = sim.time();
+  io::write_lines_vtu(path, points, segments,
+                      {io::DataArray::vectors("force", force), io::DataArray::scalars("normal_force", normal_force),
+                       io::DataArray::scalars("overlap", overlap), io::DataArray::integers("kind", kind)},
+                      vo);
+}
+
 // Ellipsoid bodies, one point each, glyph-ready (the `shape` tensor for ParaView's Tensor
 // Glyph, see docs/output.md), with `orientation` as the quaternion (w, x, y, z).
 void write_ellipsoid_bodies_vtu(const Simulation& sim, const std::string& path) {
@@ -952,6 +987,11 @@ void Runner::write_vtk_frame() {
     const std::string epath = (fs::path(out_dir_) / ename).string();
     write_ellipsoid_bodies_vtu(sim, epath);
     impl_->pvd->add(sim.time(), epath, 2, "", "ellipsoids");
+  }
+  if (sc_.outputs.vtk_contacts) {
+    const std::string cpath = (fs::path(out_dir_) / fmt::format("contacts_{:05d}.vtu", vtk_frame_)).string();
+    write_contacts_vtu(sim, cpath);
+    impl_->pvd->add(sim.time(), cpath, 3, "", "contacts");
   }
   const auto same_pose = [](const Pose& a, const Pose& b) {
     return a.translation == b.translation && a.rotation.coeffs() == b.rotation.coeffs();

@@ -1073,7 +1073,7 @@ Scenario load_scenario(const std::string& text, const std::string& name,
   {
     const ConfigNode o = top.section("outputs");
     o.check_keys({"directory", "trajectories", "contacts", "walls", "vtk", "snapshots", "checkpoint",
-                  "snapshot_view", "snapshot_frame", "color_by", "regions"});
+                  "snapshot_view", "snapshot_frame", "color_by", "regions", "vtk_contacts"});
     OutputSpec& out = sc.outputs;
     out.directory = o.string("directory", out.directory);
     if (out.directory.empty()) o.at("directory").fail("the output folder name is empty");
@@ -1083,6 +1083,9 @@ Scenario load_scenario(const std::string& text, const std::string& name,
     if (out.walls_interval > 0 && sim.wall_groups().empty())
       o.at("walls").fail("there are no walls to report (add a 'walls:' section)");
     out.vtk_interval = interval(o, "vtk");
+    out.vtk_contacts = o.boolean("vtk_contacts", false);
+    if (out.vtk_contacts && out.vtk_interval == 0)
+      o.at("vtk_contacts").fail("the contact network is written with each VTK frame: give outputs.vtk an interval too");
     out.checkpoint_interval = interval(o, "checkpoint");
     out.snapshot_times = times(o, "snapshots", sc.duration);
     out.snapshot_view = o.string("snapshot_view", out.snapshot_view);

@@ -307,6 +307,7 @@ std::vector<double> flatten(const std::vector<Vec3>& points) {
 }
 
 constexpr double kVtkVertex = 1;
+constexpr double kVtkLine = 3;
 constexpr double kVtkTriangle = 5;
 
 }  // namespace
@@ -412,6 +413,30 @@ void write_surface_vtu(const std::string& path, const SurfaceMesh& mesh,
              {"connectivity", 1, VtkType::Int32, connectivity.data(), connectivity.size()},
              {"offsets", 1, VtkType::Int32, offsets.data(), nt},
              {"types", 1, VtkType::UInt8, types.data(), nt});
+}
+
+void write_lines_vtu(const std::string& path, const std::vector<Vec3>& points,
+                     const std::vector<std::array<int, 2>>& segments, const std::vector<DataArray>& cell_fields,
+                     const VtkOptions& options) {
+  const std::size_t np = points.size(), ns = segments.size();
+  std::set<std::string> names;
+  check_fields(path, cell_fields, ns, "cell", names);
+  std::vector<double> connectivity, offsets(ns), types(ns, kVtkLine);
+  connectivity.reserve(2 * ns);
+  for (std::size_t s = 0; s < ns; ++s) {
+    for (int k : segments[s]) {
+      if (k < 0 || static_cast<std::size_t>(k) >= np)
+        throw Error(fmt::format("'{}': segment {} refers to point {} of {}", path, s, k, np));
+      connectivity.push_back(k);
+    }
+    offsets[s] = static_cast<double>(2 * (s + 1));
+  }
+  const std::vector<double> coords = flatten(points);
+  VtuWriter(path, options)
+      .write(np, ns, {"", 3, VtkType::Float64, coords.data(), coords.size()}, {}, "", "", views_of(cell_fields),
+             {"connectivity", 1, VtkType::Int32, connectivity.data(), connectivity.size()},
+             {"offsets", 1, VtkType::Int32, offsets.data(), ns},
+             {"types", 1, VtkType::UInt8, types.data(), ns});
 }
 
 MergedSurface merge_surfaces(const std::vector<SurfaceMesh>& parts) {

@@ -323,11 +323,13 @@ TEST_F(VtkTest, VtkLibraryReadsTheFiles) {
     }
   if (python.empty()) GTEST_SKIP() << "python3-vtk9 not installed";
   SphereData d;
-  const fs::path a = dir / "a.vtu", b = dir / "b.vtu", w = dir / "w.vtu";
+  const fs::path a = dir / "a.vtu", b = dir / "b.vtu", w = dir / "w.vtu", l = dir / "l.vtu";
   write_spheres_vtu(a.string(), d.centers, d.radii, d.fields(), {VtkEncoding::Base64Inline, {}});
   write_spheres_vtu(b.string(), d.centers, d.radii, d.fields(), {VtkEncoding::RawAppended, {}});
   write_surface_vtu(w.string(), SurfaceMesh{{{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{0, 1, 2}}},
                     {DataArray::scalars("c", {4})});
+  write_lines_vtu(l.string(), {{0, 0, 0}, {0, 0, 0.01}, {0.1, 0.2, 0.3}}, {{0, 1}, {1, 2}},
+                  {DataArray::scalars("normal_force", {2.5, 0.125})});
   const fs::path script = dir / "vtk_check.py";
   std::ofstream(script) << R"PY(
 import sys, json
@@ -356,7 +358,7 @@ for path in sys.argv[1:]:
 json.dump(out, sys.stdout)
 )PY";
   const ShellResult c = shell(python + " '" + script.string() + "' '" + a.string() + "' '" +
-                        b.string() + "' '" + w.string() + "' 2>/dev/null");
+                        b.string() + "' '" + w.string() + "' '" + l.string() + "' 2>/dev/null");
   ASSERT_EQ(c.status, 0) << c.output;
   const auto j = nlohmann::json::parse(c.output);
   for (const fs::path& f : {a, b}) {
@@ -372,6 +374,10 @@ json.dump(out, sys.stdout)
   }
   EXPECT_EQ(j[w.string()]["cell_types"][0], 5);
   EXPECT_EQ(j[w.string()]["arrays"]["cell:c"][0], 4);
+  // The contact network's lines (VTK_LINE, type 3) with their cell data.
+  EXPECT_EQ(j[l.string()]["cell_types"], nlohmann::json::array({3, 3}));
+  EXPECT_EQ(j[l.string()]["points"][2][2].get<double>(), 0.3);
+  EXPECT_EQ(j[l.string()]["arrays"]["cell:normal_force"][1].get<double>(), 0.125);
 }
 
 TEST_F(VtkTest, EllipsoidsCarryAxesAndShapeTensor) {

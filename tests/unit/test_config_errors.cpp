@@ -330,6 +330,9 @@ std::vector<BrokenCase> cases() {
       {"factory_start_after_end",
        b + "factories:\n  - {template: ball, count: 3, rate: 5, start: 0.5, region: {lo: [0, 0, 0.1], hi: [1, 1, 1]}}\n",
        "'factories.0.start': the factory's first particle would come at 0.5 s, not before the end of the run", 15},
+      {"vtk_contacts_without_vtk", b + "outputs: {vtk_contacts: true}\n",
+       "'outputs.vtk_contacts': the contact network is written with each VTK frame: give outputs.vtk an interval too",
+       14},
       {"walls_output_without_walls",
        replace(b, "walls:\n  - {name: floor, type: plane, point: [0, 0, 0], normal: [0, 0, 1], material: glass}\n", "") +
            "outputs: {walls: 0.01}\n",

@@ -22,6 +22,8 @@ using soydem::testing::fresh_dir;
 using soydem::testing::read_vtk;
 using soydem::testing::shell_output;
 
+std::vector<double> values_of(const nlohmann::json& a) { return a["values"].get<std::vector<double>>(); }
+
 // Writes `text` as DIR/NAME.yaml and runs it (`soydem run --quiet --out DIR/NAME`).
 void run_scenario(const fs::path& d, const std::string& name, const std::string& text) {
   const fs::path cfg = d / (name + ".yaml");
@@ -251,4 +253,55 @@ outputs: {walls: 0.01}
   }
   EXPECT_EQ(rows, 2 * 21);
   EXPECT_GT(checked, 10);
+}
+
+// outputs.vtk_contacts: each VTK frame has contacts_NNNNN.vtu, every touching contact a line
+// (VTK_LINE) between the sub-spheres' centres or from the sub-sphere's centre to the wall
+// contact point, with the force on the first body, its normal part and the overlap. Two balls
+// stacked on a floor, at rest: the ball-ball line is vertical and presses with the top ball's
+// weight, the floor line with both weights; listed in the series as part 3, "contacts".
+TEST(RunOutputs, TheContactNetworkIsWrittenWithEachFrame) {
+  const fs::path d = fresh_dir("soydem_run_vtk_contacts");
+  run_scenario(d, "stack", R"(simulation: {duration: 0.3, gravity: [0, 0, -9.81]}
+contact: {law: hertz, rolling: none}
+materials:
+  grain: {density: 1000, youngs_modulus: 1.0e8, poisson_ratio: 0.3}
+interactions:
+  - {materials: [grain, grain], restitution: 0.3, friction: 0.3}
+templates:
+  ball: {material: grain, sphere: {radius: 5 mm}}
+walls:
+  - {name: floor, type: plane, point: [0, 0, 0], normal: [0, 0, 1], material: grain}
+particles:
+  - {template: ball, position: [0, 0, 0.005]}
+  - {template: ball, position: [0, 0, 0.015]}
+outputs: {vtk: 0.1, vtk_contacts: true}
+)");
+  const nlohmann::json pvd = read_vtk(d / "stack" / "series.pvd");
+  int listed = 0;
+  for (const auto& e : pvd["datasets"])
+    if (e["name"] == "contacts") {
+      EXPECT_EQ(e["part"], 3);
+      ++listed;
+    }
+  EXPECT_EQ(listed, 4);  // t = 0, 0.1, 0.2, 0.3
+  const nlohmann::json j = read_vtk(d / "stack" / "contacts_00003.vtu");
+  ASSERT_EQ(j["number_of_cells"], 2) << j.dump();
+  EXPECT_EQ(j["cells"]["types"].get<std::vector<int>>(), (std::vector<int>{3, 3}));
+  EXPECT_EQ(j["cells"]["connectivity"].get<std::vector<int>>(), (std::vector<int>{0, 1, 2, 3}));
+  const auto kind = j["cell_data"]["kind"]["values"].get<std::vector<int>>();
+  const auto normal = values_of(j["cell_data"]["normal_force"]);
+  const auto force = values_of(j["cell_data"]["force"]);
+  const auto& p = j["points"];
+  const double w = 1000 * 4.0 / 3.0 * 3.141592653589793 * 1.25e-7 * 9.81;  // one ball's weight
+  ASSERT_EQ(kind, (std::vector<int>{0, 1}));
+  EXPECT_NEAR(normal[0] / w, 1.0, 1e-3);
+  EXPECT_NEAR(normal[1] / (2 * w), 1.0, 1e-3);
+  // The ball-ball line from the lower ball's centre up to the upper one's; the force on the
+  // lower ball points down, the floor's on the lower ball up.
+  EXPECT_NEAR(p[2].get<double>(), 0.005, 1e-5);
+  EXPECT_NEAR(p[5].get<double>(), 0.015, 1e-5);
+  EXPECT_NEAR(force[2] / -w, 1.0, 1e-3);
+  EXPECT_NEAR(force[5] / (2 * w), 1.0, 1e-3);
+  EXPECT_NEAR(p[11].get<double>(), 0.0, 1e-5);  // the floor line ends on the floor
 }

@@ -9,6 +9,7 @@
 #include "soydem/geometry.hpp"
 #include "soydem/types.hpp"
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <optional>
@@ -74,6 +75,12 @@ void write_surface_vtu(const std::string& path, const SurfaceMesh& mesh,
                        const std::vector<DataArray>& cell_fields = {},
                        const std::vector<DataArray>& point_fields = {},
                        const VtkOptions& options = {});
+
+// Line segments (VTK_LINE cells) between points[a] and points[b] of each segment, e.g. the
+// contact network (force chains): cell_fields have one tuple per segment.
+void write_lines_vtu(const std::string& path, const std::vector<Vec3>& points,
+                     const std::vector<std::array<int, 2>>& segments,
+                     const std::vector<DataArray>& cell_fields = {}, const VtkOptions& options = {});
 
 // Several surfaces in one mesh; part[t] is the index in `parts` of triangle t (write it as a
 // cell field, e.g. "wall", to colour or threshold the walls in ParaView).
