@@ -30,6 +30,21 @@ inline PairCoefficients coefficients(double restitution, double friction, double
   return c;
 }
 
+// The head of a scenario config for wall tests: 1 s under gravity, Hertz-Mindlin without rolling
+// friction, a "grain" (1000 kg/m^3, 1e8 Pa) and "steel", restitution 0.5 and friction 0.3 for
+// grain on grain and on steel. A test adds its templates, walls and particles.
+inline constexpr const char* kGrainAndSteelHead = R"(simulation:
+  duration: 1
+  gravity: [0, 0, -9.81]
+contact: {law: hertz, rolling: none}
+materials:
+  grain: {density: 1000, youngs_modulus: 1.0e8, poisson_ratio: 0.3}
+  steel: {density: 7850, youngs_modulus: 2.0e11, poisson_ratio: 0.3}
+interactions:
+  - {materials: [grain, grain], restitution: 0.5, friction: 0.3}
+  - {materials: [grain, steel], restitution: 0.5, friction: 0.3}
+)";
+
 // The index of the wall group named `name`; -1 when there is none.
 inline int group_index(const Simulation& sim, const std::string& name) {
   for (std::size_t g = 0; g < sim.wall_groups().size(); ++g)

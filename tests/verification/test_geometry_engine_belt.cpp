@@ -29,17 +29,7 @@ namespace {
 
 constexpr double kMu = 0.3, kG = 9.81;
 
-const char* kCommon = R"(simulation:
-  duration: 1
-  gravity: [0, 0, -9.81]
-contact: {law: hertz, rolling: none}
-materials:
-  grain: {density: 1000, youngs_modulus: 1.0e8, poisson_ratio: 0.3}
-  steel: {density: 7850, youngs_modulus: 2.0e11, poisson_ratio: 0.3}
-interactions:
-  - {materials: [grain, grain], restitution: 0.5, friction: 0.3}
-  - {materials: [grain, steel], restitution: 0.5, friction: 0.3}
-)";
+const char* const kCommon = soydem::testing::kGrainAndSteelHead;
 
 // A flat clump of three 5 mm spheres, its centre of mass 5 mm above the wall it lies on.
 const char* kClump = "  tri: {material: grain, unit: mm, spheres: [[0, -3.75, 0, 5], [0, 3.75, 0, 5], [6.495190528, 0, 0, 5]]}\n";

@@ -21,17 +21,7 @@ using soydem::testing::group_index;
 
 namespace {
 
-const char* kCommon = R"(simulation:
-  duration: 1
-  gravity: [0, 0, -9.81]
-contact: {law: hertz, rolling: none}
-materials:
-  grain: {density: 1000, youngs_modulus: 1.0e8, poisson_ratio: 0.3}
-  steel: {density: 7850, youngs_modulus: 2.0e11, poisson_ratio: 0.3}
-interactions:
-  - {materials: [grain, grain], restitution: 0.5, friction: 0.3}
-  - {materials: [grain, steel], restitution: 0.5, friction: 0.3}
-)";
+const char* const kCommon = soydem::testing::kGrainAndSteelHead;
 
 
 }  // namespace
