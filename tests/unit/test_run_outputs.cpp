@@ -1,5 +1,6 @@
 // End-to-end outputs a user looks at: `soydem model --vtk`, and `soydem run` writing the VTK
 // series, CSV and summary.json; files are read back with the independent Python reader.
+#include "support/scene.hpp"
 #include "support/shell.hpp"
 
 #include <gtest/gtest.h>
@@ -207,15 +208,7 @@ outputs: {vtk: 0.01}
 // form; a wall the sphere never touches has no force.
 TEST(RunOutputs, WallsCsvHasEachGroupsForceAndPosition) {
   const fs::path d = fresh_dir("soydem_run_walls_csv");
-  run_scenario(d, "lift", R"(simulation: {duration: 0.2, gravity: [0, 0, -9.81]}
-contact: {law: hertz, rolling: none}
-materials:
-  grain: {density: 1000, youngs_modulus: 1.0e8, poisson_ratio: 0.3}
-  steel: {density: 7850, youngs_modulus: 2.0e11, poisson_ratio: 0.3}
-interactions:
-  - {materials: [grain, grain], restitution: 0.5, friction: 0.3}
-  - {materials: [grain, steel], restitution: 0.5, friction: 0.3}
-templates:
+  run_scenario(d, "lift", std::string(soydem::testing::kGrainAndSteelHead) + R"(templates:
   ball: {material: grain, sphere: {radius: 5 mm}}
 walls:
   - {name: lift, type: rectangle, center: [0, 0, 0], u: [1, 0, 0], v: [0, 1, 0], half_u: 20 mm, half_v: 20 mm,
@@ -243,7 +236,7 @@ outputs: {walls: 0.01}
       for (int k = 2; k < 8; ++k) EXPECT_EQ(std::stod(c[k]), 0.0) << line;
     if (c[1] == "lift") {
       EXPECT_NEAR(std::stod(c[10]), 0.05 * std::clamp(t - 0.02, 0.0, 0.4), 1e-12) << line;  // stops after 20 mm
-      if (t > 0.05) {
+      if (t > 0.05 && t < 0.4) {  // riding at constant speed (the plate stops at 0.42 s and the ball hops)
         EXPECT_NEAR(std::stod(c[4]) / (-m * g), 1.0, 1e-3) << line;
         EXPECT_LT(std::abs(std::stod(c[2])) + std::abs(std::stod(c[3])), 1e-9) << line;
         ++checked;
@@ -251,7 +244,7 @@ outputs: {walls: 0.01}
     }
     ++rows;
   }
-  EXPECT_EQ(rows, 2 * 21);
+  EXPECT_EQ(rows, 2 * 101);  // t = 0, 0.01, ..., 1 s
   EXPECT_GT(checked, 10);
 }
 

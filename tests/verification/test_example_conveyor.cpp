@@ -8,6 +8,7 @@
 //    is NaN.
 #include "soydem/config.hpp"
 #include "soydem/runner.hpp"
+#include "support/example_run.hpp"
 #include "support/scene.hpp"
 
 #include <fmt/core.h>
@@ -57,13 +58,8 @@ TEST(ExampleConveyor, TheBeltCarriesEverySeedToTheBinAtItsSpeed) {
         riding.push_back(b.velocity[i].x());
     }
   };
-  const fs::path dir = fs::temp_directory_path() / fmt::format("soydem_example_conveyor_{}", ::getpid());
-  fs::remove_all(dir);
-  RunOptions ro;
-  ro.out_dir = dir.string();
-  ro.quiet = true;
-  Runner runner(sc, ro);
-  const RunReport rep = runner.run({}, observe);
+  const fs::path dir = soydem::testing::fresh_example_dir("conveyor");
+  const RunReport rep = soydem::testing::run_quietly(sc, dir, observe);
   const int delivered = rep.results["sinks"]["bin"].get<int>();
   ASSERT_GT(riding.size(), 50u);
   std::sort(riding.begin(), riding.end());

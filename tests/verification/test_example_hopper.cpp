@@ -13,6 +13,7 @@
 #include "soydem/config.hpp"
 #include "soydem/runner.hpp"
 #include "soydem/shapes_wall.hpp"
+#include "support/example_run.hpp"
 #include "support/shell.hpp"
 
 #include <fmt/core.h>
@@ -216,13 +217,8 @@ TEST(ExampleHopper, GateHoldsThenSeedsLeaveThroughTheOutlet) {
     }
   };
 
-  const fs::path dir = fs::temp_directory_path() / fmt::format("soydem_example_hopper_{}", ::getpid());
-  fs::remove_all(dir);
-  RunOptions ro;
-  ro.out_dir = dir.string();
-  ro.quiet = true;
-  Runner runner(sc, ro);
-  const RunReport rep = runner.run({}, observe);
+  const fs::path dir = soydem::testing::fresh_example_dir("hopper");
+  const RunReport rep = soydem::testing::run_quietly(sc, dir, observe);
 
   // Where every seed is at the end.
   int below = 0;

@@ -6,6 +6,7 @@
 //    would not);
 //  - the regions' counts add up to all seeds, nothing is NaN, and seeds pass.
 #include "soydem/config.hpp"
+#include "support/example_run.hpp"
 #include "support/scene.hpp"
 #include "soydem/runner.hpp"
 #include "soydem/shapes_wall.hpp"
@@ -72,13 +73,8 @@ TEST(ExampleVibratingSieve, SeedsPassOnlyThroughTheHolesOfTheVibratingSieve) {
       prev = local.z();
     }
   };
-  const fs::path dir = fs::temp_directory_path() / fmt::format("soydem_example_sieve_{}", ::getpid());
-  fs::remove_all(dir);
-  RunOptions ro;
-  ro.out_dir = dir.string();
-  ro.quiet = true;
-  Runner runner(sc, ro);
-  const RunReport rep = runner.run({}, observe);
+  const fs::path dir = soydem::testing::fresh_example_dir("sieve");
+  const RunReport rep = soydem::testing::run_quietly(sc, dir, observe);
   const int passed = rep.results["regions"]["passed"].get<int>();
   const int on_sieve = rep.results["regions"]["on_sieve"].get<int>();
   std::printf("t = %.3f s, %lld steps; %d crossings of the sieve's plane, %d outside a hole; regions: on the sieve %d, "
