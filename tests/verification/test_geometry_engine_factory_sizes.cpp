@@ -88,6 +88,32 @@ Stats stats(std::vector<double> x, double mu, double sigma, double k) {
   return s;
 }
 
+// Standard deviation of a normal truncated at +-k sigma, in units of sigma.
+double truncated_sd_factor(double k) {
+  const double pdf_k = std::exp(-0.5 * k * k) / std::sqrt(2 * kPi);
+  return std::sqrt(1 - 2 * k * pdf_k / (phi_cdf(k) - phi_cdf(-k)));
+}
+
+// `x` drawn from the normal (mu, sigma) truncated at +-k sigma: mean and sd within 3 standard
+// errors, every value within the bounds and the tails populated (beyond `tail` sigma), and a
+// Kolmogorov-Smirnov distance below the 0.1 % critical value 1.95 / sqrt(n).
+void expect_truncated_normal(const std::vector<double>& x, double mu, double sigma, double k, double tail,
+                             const std::string& what) {
+  const double n = static_cast<double>(x.size()), sigma_t = truncated_sd_factor(k) * sigma;
+  const Stats s = stats(x, mu, sigma, k);
+  std::printf("%s: mean %.5f mm (%.5f), sd %.5f mm (truncated normal %.5f), range [%.3f, %.3f] sd, KS D = %.4f\n",
+              what.c_str(), 1e3 * s.mean, 1e3 * mu, 1e3 * s.sd, 1e3 * sigma_t, (s.lo - mu) / sigma, (s.hi - mu) / sigma,
+              s.ks);
+  EXPECT_LT(std::abs(s.mean - mu), 3 * sigma_t / std::sqrt(n)) << what;
+  // Standard error of the sample sd, bounded by that of a normal: sigma / sqrt(2 n).
+  EXPECT_LT(std::abs(s.sd - sigma_t), 3 * sigma_t / std::sqrt(2 * n)) << what;
+  EXPECT_GE(s.lo, mu - k * sigma * (1 + 1e-12)) << what;
+  EXPECT_LE(s.hi, mu + k * sigma * (1 + 1e-12)) << what;
+  EXPECT_LT(s.lo, mu - tail * sigma) << what;
+  EXPECT_GT(s.hi, mu + tail * sigma) << what;
+  EXPECT_LT(s.ks, 1.95 / std::sqrt(n)) << what;
+}
+
 }  // namespace
 
 TEST(FactoryFromConfig, SeedSizesFollowTheTruncatedNormal) {
@@ -105,27 +131,7 @@ TEST(FactoryFromConfig, SeedSizesFollowTheTruncatedNormal) {
   ASSERT_EQ(dims[0].size(), 1500u);
   const double means[3] = {9e-3, 7e-3, 5e-3};
   const char* names[3] = {"L", "W", "T"};
-  const double k = 2.5, rel_sd = 0.04;
-  // Standard deviation of a normal truncated at +-k sigma, in units of sigma.
-  const double pdf_k = std::exp(-0.5 * k * k) / std::sqrt(2 * kPi);
-  const double sd_factor = std::sqrt(1 - 2 * k * pdf_k / (phi_cdf(k) - phi_cdf(-k)));
-  const double n = 1500;
-  for (int d = 0; d < 3; ++d) {
-    const double mu = means[d], sigma = rel_sd * mu, sigma_t = sd_factor * sigma;
-    const Stats s = stats(dims[d], mu, sigma, k);
-    std::printf("%s: mean %.5f mm (%.5f), sd %.5f mm (truncated normal %.5f), range [%.3f, %.3f] sd, KS D = %.4f\n",
-                names[d], 1e3 * s.mean, 1e3 * mu, 1e3 * s.sd, 1e3 * sigma_t, (s.lo - mu) / sigma, (s.hi - mu) / sigma,
-                s.ks);
-    EXPECT_LT(std::abs(s.mean - mu), 3 * sigma_t / std::sqrt(n)) << names[d];
-    // Standard error of the sample sd, bounded by that of a normal: sigma / sqrt(2 n).
-    EXPECT_LT(std::abs(s.sd - sigma_t), 3 * sigma_t / std::sqrt(2 * n)) << names[d];
-    EXPECT_GE(s.lo, mu - k * sigma * (1 + 1e-12)) << names[d];
-    EXPECT_LE(s.hi, mu + k * sigma * (1 + 1e-12)) << names[d];
-    EXPECT_LT(s.lo, mu - 2 * sigma) << names[d];
-    EXPECT_GT(s.hi, mu + 2 * sigma) << names[d];
-    // Kolmogorov-Smirnov: D below the 0.1 % critical value 1.95 / sqrt(n).
-    EXPECT_LT(s.ks, 1.95 / std::sqrt(n)) << names[d];
-  }
+  for (int d = 0; d < 3; ++d) expect_truncated_normal(dims[d], means[d], 0.04 * means[d], 2.5, 2, names[d]);
 }
 
 TEST(FactoryFromConfig, NoInitialOverlaps) {
@@ -248,19 +254,7 @@ TEST(FactoryFromConfig, ScaledSphereRadiiFollowTheTruncatedNormal) {
     radii.push_back(r);
   }
   ASSERT_EQ(radii.size(), 2000u);
-  const double k = 2, sigma = 0.1 * r0, n = 2000;
-  const double pdf_k = std::exp(-0.5 * k * k) / std::sqrt(2 * kPi);
-  const double sigma_t = sigma * std::sqrt(1 - 2 * k * pdf_k / (phi_cdf(k) - phi_cdf(-k)));  // 0.8796 sigma
-  const Stats s = stats(radii, r0, sigma, k);
-  std::printf("radius: mean %.5f mm (3), sd %.5f mm (truncated normal %.5f), range [%.3f, %.3f] sd, KS D = %.4f\n",
-              1e3 * s.mean, 1e3 * s.sd, 1e3 * sigma_t, (s.lo - r0) / sigma, (s.hi - r0) / sigma, s.ks);
-  EXPECT_LT(std::abs(s.mean - r0), 3 * sigma_t / std::sqrt(n));
-  EXPECT_LT(std::abs(s.sd - sigma_t), 3 * sigma_t / std::sqrt(2 * n));
-  EXPECT_GE(s.lo, r0 - k * sigma * (1 + 1e-12));
-  EXPECT_LE(s.hi, r0 + k * sigma * (1 + 1e-12));
-  EXPECT_LT(s.lo, r0 - 1.8 * sigma);
-  EXPECT_GT(s.hi, r0 + 1.8 * sigma);
-  EXPECT_LT(s.ks, 1.95 / std::sqrt(n));
+  expect_truncated_normal(radii, r0, 0.1 * r0, 2, 1.8, "radius");  // sd factor 0.8796
 }
 
 TEST(FactoryFromConfig, ScaledClumpsAndSeedsKeepTheirShape) {
