@@ -160,7 +160,7 @@ TEST(RunCli, InterruptThenResumeGivesTheUninterruptedResult) {
   runtest::CommandResult straight;
   double straight_s = 0;
   for (int attempt = 0; attempt < 5; ++attempt) {
-    runtest::write_text(dir / "pile.yaml", runtest::pile_scenario(duration, "  trajectories: 0.02\n  walls: 0.01\n  vtk: 0.1\n"));
+    runtest::write_text(dir / "pile.yaml", runtest::pile_scenario(duration, "  trajectories: 0.02\n  walls: 0.01\n  vtk: 0.1\n  vtk_contacts: true\n"));
     fs::remove_all(dir / "straight");
     const auto t0 = std::chrono::steady_clock::now();
     straight = runtest::run_command(fmt::format("'{}' run '{}' --out '{}' --quiet", kBin, cfg, (dir / "straight").string()),
@@ -202,6 +202,14 @@ TEST(RunCli, InterruptThenResumeGivesTheUninterruptedResult) {
   const std::string walls_a = runtest::read_text(dir / "straight/walls.csv");
   EXPECT_GT(walls_a.size(), 1000u);
   EXPECT_TRUE(walls_a == runtest::read_text(dir / "resumed/walls.csv")) << "walls.csv differs";
+  // The contact network of the last frame, written after the resume, as the straight run wrote it.
+  const std::string pvd = runtest::read_text(dir / "straight/series.pvd");
+  const auto last = pvd.rfind("contacts_");
+  ASSERT_NE(last, std::string::npos);
+  const std::string last_contacts = pvd.substr(last, pvd.find('"', last) - last);
+  const std::string contacts_a = runtest::read_text(dir / "straight" / last_contacts);
+  EXPECT_GT(contacts_a.size(), 1000u) << last_contacts;
+  EXPECT_TRUE(contacts_a == runtest::read_text(dir / "resumed" / last_contacts)) << last_contacts << " differs";
 
   // A checkpoint for another config is refused, naming the file.
   runtest::write_text(dir / "other.yaml", runtest::pile_scenario(duration / 2));
