@@ -274,7 +274,7 @@ const std::vector<std::string> kTrajectoryHeader{"time", "id", "x", "y", "z", "v
                                                  "qw", "qx", "qy", "qz", "wx", "wy", "wz"};
 const std::vector<std::string> kContactHeader{"time", "kind", "id_a", "id_b_or_wall", "sphere_a", "sphere_b_or_feature",
                                               "overlap", "fx", "fy", "fz", "px", "py", "pz"};
-const std::vector<std::string> kSinkHeader{"time", "sink", "id", "x", "y", "z", "vx", "vy", "vz"};
+const std::vector<std::string> kSinkHeader{"time", "sink", "id", "x", "y", "z", "vx", "vy", "vz", "mass"};
 // walls.csv: the force and torque the particles exert on each wall group (the torque about the
 // group's own origin, world axes) and where that origin is.
 const std::vector<std::string> kWallsHeader{"time", "wall", "fx", "fy", "fz", "tx", "ty", "tz", "x", "y", "z"};
@@ -455,6 +455,7 @@ CheckpointFile read_checkpoint(const std::string& path_in) {
 struct Runner::Impl {
   std::unique_ptr<SeriesCsv> trajectories, contacts, regions, sinks, walls;
   std::vector<std::uint64_t> sink_counts;  // per sink, removed so far
+  std::vector<double> sink_mass;           // per sink, the mass removed so far (kg)
   double next_region = 0;                  // next regions.csv row (interval schedule)
   std::size_t next_region_time = 0;        // or the index into outputs.region_times
   double last_region_row = -1;             // time of the last row written
@@ -505,6 +506,7 @@ Runner::Runner(Scenario& scenario, RunOptions options)
   impl_->checkpoint_every = opt_.checkpoint_every > 0 ? opt_.checkpoint_every : sc_.outputs.checkpoint_interval;
   impl_->allow_overlap = opt_.allow_initial_overlap ? *opt_.allow_initial_overlap : sc_.allow_initial_overlap;
   impl_->sink_counts.assign(sc_.sinks.size(), 0);
+  impl_->sink_mass.assign(sc_.sinks.size(), 0.0);
   impl_->factory_inserted.assign(sc_.timed_factories.size(), 0);
   for (const auto& f : sc_.timed_factories) impl_->factory_rng.emplace_back(f.seed ^ 0xfac7041eULL);
   const std::string view = opt_.snapshot_view.empty() ? sc_.outputs.snapshot_view : opt_.snapshot_view;
@@ -1118,6 +1120,7 @@ void Runner::runner_state(std::string& out) const {
   o.put(static_cast<std::uint8_t>(impl_->walls != nullptr));
   o.put(impl_->walls ? impl_->walls->bytes() : std::uint64_t{0});
   o.put(impl_->walls ? impl_->walls->rows() : std::uint64_t{0});
+  for (double m : impl_->sink_mass) o.put(m);
   out = std::move(o.buf);
 }
 
@@ -1270,6 +1273,7 @@ void Runner::resume(const std::string& checkpoint_path_in) {
   const auto walls_bytes = r.get<std::uint64_t>();
   impl_->walls_rows = r.get<std::uint64_t>();
   impl_->walls_bytes = walls_active ? std::optional<std::uint64_t>(walls_bytes) : std::nullopt;
+  for (auto& m : impl_->sink_mass) m = r.get<double>();
   if (r.pos != r.b.size()) throw Error(r.what + ": extra bytes");
   impl_->resumed = true;
 }
@@ -1346,10 +1350,11 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
     for (std::size_t i = 0; i < b.size(); ++i) {
       if (sink_of[i] < 0) continue;
       ++impl_->sink_counts[sink_of[i]];
+      impl_->sink_mass[sink_of[i]] += b.mass[i];
       const Vec3& x = b.position[i];
       const Vec3& v = b.velocity[i];
       impl_->sinks->row({sim.time(), sc_.sinks[sink_of[i]].name, static_cast<long long>(b.id[i]), x.x(), x.y(), x.z(),
-                         v.x(), v.y(), v.z()});
+                         v.x(), v.y(), v.z(), b.mass[i]});
     }
     sim.remove_bodies([&](std::size_t slot) { return sink_of[slot] >= 0; });
   };
@@ -1658,8 +1663,13 @@ RunReport Runner::run(const StopPredicate& stop, const StepObserver& observe) {
   }
   if (!sc_.sinks.empty()) {
     nlohmann::json sinks = nlohmann::json::object();
-    for (std::size_t k = 0; k < sc_.sinks.size(); ++k) sinks[sc_.sinks[k].name] = impl_->sink_counts[k];
+    nlohmann::json mass = nlohmann::json::object();
+    for (std::size_t k = 0; k < sc_.sinks.size(); ++k) {
+      sinks[sc_.sinks[k].name] = impl_->sink_counts[k];
+      mass[sc_.sinks[k].name] = impl_->sink_mass[k];
+    }
     rep.results["sinks"] = sinks;
+    rep.results["sink_mass_kg"] = mass;
   }
   if (!sc_.timed_factories.empty()) {
     nlohmann::json f = nlohmann::json::object();

@@ -87,6 +87,14 @@ TEST(SinksAndRegions, CountsMatchTheGeometry) {
   const auto s = nlohmann::json::parse(runtest::read_text(dir / "summary.json"));
   EXPECT_EQ(s["results"]["sinks"]["bin"], 5);
   EXPECT_EQ(s["results"]["sinks"]["drain"], 10);
+  // The mass each sink took: its count of balls of 3 mm, 1100 kg/m^3; sinks.csv has each one's.
+  const double ball = 1100 * 4.0 / 3.0 * 3.141592653589793 * 2.7e-8;
+  EXPECT_NEAR(s["results"]["sink_mass_kg"]["bin"].get<double>(), 5 * ball, 1e-12 * ball);
+  EXPECT_NEAR(s["results"]["sink_mass_kg"]["drain"].get<double>(), 10 * ball, 1e-12 * ball);
+  const auto with_mass = csv_rows(dir / "sinks.csv");
+  ASSERT_EQ(with_mass.size(), 16u);
+  EXPECT_EQ(with_mass[0].back(), "mass");
+  for (std::size_t i = 1; i < with_mass.size(); ++i) EXPECT_NEAR(std::stod(with_mass[i].back()), ball, 1e-12 * ball);
   EXPECT_EQ(s["results"]["regions"]["above_drain"], 0);
   EXPECT_EQ(s["results"]["regions"]["on_plate"], 15);
   EXPECT_EQ(s["results"]["regions"]["rotated_bin"], 0);
