@@ -268,9 +268,8 @@ MassProperties union_mass_properties(const std::vector<SubSphere>& spheres, cons
     Mat3 spread = Mat3::Zero();
     for (const auto& sp : spheres) spread += (sp.center - mean) * (sp.center - mean).transpose();
     const Mat3 axes = Eigen::SelfAdjointEigenSolver<Mat3>(spread).eigenvectors();
-    if (!axes.allFinite() || (axes.cwiseAbs() - Mat3::Identity()).cwiseAbs().maxCoeff() < 1e-9 ||
-        axes.cwiseAbs().colwise().maxCoeff().minCoeff() > 1 - 1e-9)
-      throw;  // already along the axes (or a permutation of them): nothing to gain
+    // Each axis already along x, y or z: the box is the body's own, nothing to gain.
+    if (!axes.allFinite() || axes.cwiseAbs().colwise().maxCoeff().minCoeff() > 1 - 1e-9) throw;
     std::vector<SubSphere> turned(spheres.size());
     for (std::size_t i = 0; i < spheres.size(); ++i)
       turned[i] = {axes.transpose() * (spheres[i].center - mean), spheres[i].radius};
