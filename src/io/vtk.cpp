@@ -387,56 +387,51 @@ void write_ellipsoids_vtu(const std::string& path, const std::vector<Vec3>& cent
              {"types", 1, VtkType::UInt8, types.data(), n});
 }
 
+namespace {
+
+// Cells of N points each (triangles, line segments) over `points`, as one .vtu: the indices
+// checked against the points (named in the message as `cell_word` and `point_word`), Int32.
+template <std::size_t N>
+void write_cells_vtu(const std::string& path, const std::vector<Vec3>& points, VtkType point_type,
+                     const std::vector<std::array<int, N>>& cells, double cell_type, const char* cell_word,
+                     const char* point_word, const std::vector<DataArray>& point_fields,
+                     const std::vector<DataArray>& cell_fields, const VtkOptions& options) {
+  const std::size_t np = points.size(), nc = cells.size();
+  std::set<std::string> names;
+  check_fields(path, point_fields, np, "point", names);
+  check_fields(path, cell_fields, nc, "cell", names);
+  std::vector<double> connectivity, offsets(nc), types(nc, cell_type);
+  connectivity.reserve(N * nc);
+  for (std::size_t c = 0; c < nc; ++c) {
+    for (int k : cells[c]) {
+      if (k < 0 || static_cast<std::size_t>(k) >= np)
+        throw Error(fmt::format("'{}': {} {} refers to {} {} of {}", path, cell_word, c, point_word, k, np));
+      connectivity.push_back(k);
+    }
+    offsets[c] = static_cast<double>(N * (c + 1));
+  }
+  const std::vector<double> coords = flatten(points);
+  VtuWriter(path, options)
+      .write(np, nc, {"", 3, point_type, coords.data(), coords.size()}, views_of(point_fields), "", "",
+             views_of(cell_fields), {"connectivity", 1, VtkType::Int32, connectivity.data(), connectivity.size()},
+             {"offsets", 1, VtkType::Int32, offsets.data(), nc}, {"types", 1, VtkType::UInt8, types.data(), nc});
+}
+
+}  // namespace
+
 void write_surface_vtu(const std::string& path, const SurfaceMesh& mesh,
                        const std::vector<DataArray>& cell_fields,
                        const std::vector<DataArray>& point_fields, const VtkOptions& options) {
-  const std::size_t nv = mesh.vertices.size(), nt = mesh.triangles.size();
-  std::set<std::string> names;
-  check_fields(path, point_fields, nv, "point", names);
-  check_fields(path, cell_fields, nt, "cell", names);
-  std::vector<double> connectivity, offsets(nt), types(nt, kVtkTriangle);
-  connectivity.reserve(3 * nt);
-  for (std::size_t t = 0; t < nt; ++t) {
-    for (int k : mesh.triangles[t]) {
-      if (k < 0 || static_cast<std::size_t>(k) >= nv)
-        throw Error(fmt::format("'{}': triangle {} refers to vertex {} of {}", path, t, k, nv));
-      connectivity.push_back(k);
-    }
-    offsets[t] = static_cast<double>(3 * (t + 1));
-  }
   // Walls in single precision (0.03 µm at half a metre, far below what a picture shows) and 32-bit
   // indices: a perforated deck was 3.3 MB a frame, written again at every frame it moves.
-  const std::vector<double> coords = flatten(mesh.vertices);
-  VtuWriter(path, options)
-      .write(nv, nt, {"", 3, VtkType::Float32, coords.data(), coords.size()},
-             views_of(point_fields), "", "", views_of(cell_fields),
-             {"connectivity", 1, VtkType::Int32, connectivity.data(), connectivity.size()},
-             {"offsets", 1, VtkType::Int32, offsets.data(), nt},
-             {"types", 1, VtkType::UInt8, types.data(), nt});
+  write_cells_vtu(path, mesh.vertices, VtkType::Float32, mesh.triangles, kVtkTriangle, "triangle", "vertex",
+                  point_fields, cell_fields, options);
 }
 
 void write_lines_vtu(const std::string& path, const std::vector<Vec3>& points,
                      const std::vector<std::array<int, 2>>& segments, const std::vector<DataArray>& cell_fields,
                      const VtkOptions& options) {
-  const std::size_t np = points.size(), ns = segments.size();
-  std::set<std::string> names;
-  check_fields(path, cell_fields, ns, "cell", names);
-  std::vector<double> connectivity, offsets(ns), types(ns, kVtkLine);
-  connectivity.reserve(2 * ns);
-  for (std::size_t s = 0; s < ns; ++s) {
-    for (int k : segments[s]) {
-      if (k < 0 || static_cast<std::size_t>(k) >= np)
-        throw Error(fmt::format("'{}': segment {} refers to point {} of {}", path, s, k, np));
-      connectivity.push_back(k);
-    }
-    offsets[s] = static_cast<double>(2 * (s + 1));
-  }
-  const std::vector<double> coords = flatten(points);
-  VtuWriter(path, options)
-      .write(np, ns, {"", 3, VtkType::Float64, coords.data(), coords.size()}, {}, "", "", views_of(cell_fields),
-             {"connectivity", 1, VtkType::Int32, connectivity.data(), connectivity.size()},
-             {"offsets", 1, VtkType::Int32, offsets.data(), ns},
-             {"types", 1, VtkType::UInt8, types.data(), ns});
+  write_cells_vtu(path, points, VtkType::Float64, segments, kVtkLine, "segment", "point", {}, cell_fields, options);
 }
 
 MergedSurface merge_surfaces(const std::vector<SurfaceMesh>& parts) {
