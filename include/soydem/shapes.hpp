@@ -230,6 +230,10 @@ struct SizeDistribution {
 // The largest relative_sd of a size distribution: the sampler's, a config's
 // factories.size_distribution and the rigs' --size-sd.
 constexpr double kMaxRelativeSd = 0.2;
+// The sampler's other limits, which the config names at its keys too: the truncation in standard
+// deviations, and relative_sd x truncation_sd (below it, every size stays above a tenth of the mean).
+constexpr double kMinTruncationSd = 0.5;
+constexpr double kMaxSpreadReach = 0.9;
 
 // Portable standard normal (Box-Muller on 53-bit uniforms from mt19937_64), so a seed gives
 // the same sizes with any standard library.

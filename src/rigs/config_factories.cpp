@@ -81,12 +81,13 @@ void build_factories(const ConfigNode& factories, const std::optional<ConfigNode
       if (!(relative_sd >= 0 && relative_sd <= kMaxRelativeSd))
         sd->at("relative_sd").fail(fmt::format("must lie in [0, {:g}]", kMaxRelativeSd));
       // The sampler's own limits, named here at their keys (its error named neither file nor key).
-      if (truncation_sd < 0.5) sd->at("truncation_sd").fail("must be at least 0.5 (standard deviations)");
-      if (relative_sd * truncation_sd >= 0.9)
+      if (truncation_sd < kMinTruncationSd)
+        sd->at("truncation_sd").fail(fmt::format("must be at least {:g} (standard deviations)", kMinTruncationSd));
+      if (relative_sd * truncation_sd >= kMaxSpreadReach)
         sd->at(sd->has("truncation_sd") ? "truncation_sd" : "relative_sd")
-            .fail(fmt::format("relative_sd x truncation_sd is {:g}: it must be below 0.9, so that every sampled size "
+            .fail(fmt::format("relative_sd x truncation_sd is {:g}: it must be below {:g}, so that every sampled size "
                               "stays above a tenth of the template's",
-                              relative_sd * truncation_sd));
+                              relative_sd * truncation_sd, kMaxSpreadReach));
       if (by == "scale") {
         // The named template itself, scaled: copied first, as add_template grows the table.
         const BodyTemplate base = sim.templates()[it->second];

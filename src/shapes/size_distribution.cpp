@@ -19,10 +19,12 @@ void check_spread(double relative_sd, double truncation_sd) {
   if (!std::isfinite(relative_sd) || relative_sd < 0 || relative_sd > kMaxRelativeSd)
     throw Error(fmt::format("size distribution: relative sd must be in [0, {:g}], got {}", kMaxRelativeSd,
                             relative_sd));
-  if (!std::isfinite(truncation_sd) || truncation_sd < 0.5)
-    throw Error(fmt::format("size distribution: truncation must be >= 0.5 sd, got {}", truncation_sd));
-  if (relative_sd * truncation_sd >= 0.9)
-    throw Error("size distribution: relative sd x truncation must be < 0.9 (sizes stay > 0)");
+  if (!std::isfinite(truncation_sd) || truncation_sd < kMinTruncationSd)
+    throw Error(fmt::format("size distribution: truncation must be >= {:g} sd, got {}", kMinTruncationSd,
+                            truncation_sd));
+  if (relative_sd * truncation_sd >= kMaxSpreadReach)
+    throw Error(fmt::format("size distribution: relative sd x truncation must be < {:g} (sizes stay > 0)",
+                            kMaxSpreadReach));
 }
 
 // 1 + relative_sd z, z a standard normal within +-truncation_sd.
